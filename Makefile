@@ -1,0 +1,42 @@
+# Skydrop: `make demo` runs the system, `make test` runs every test.
+# Both install what they need and are idempotent.
+
+PYTHON ?= python3
+VENV   := .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.installed
+WEB    := gcs_web
+WEB_SOURCES := $(shell find $(WEB)/src $(WEB)/index.html $(WEB)/vite.config.ts $(WEB)/tsconfig.json -type f 2>/dev/null)
+
+.PHONY: install web demo test test-py test-web clean
+
+install: $(STAMP)
+
+$(STAMP): pyproject.toml
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e '.[dev]'
+	touch $@
+
+$(WEB)/node_modules/.installed: $(WEB)/package.json $(WEB)/package-lock.json
+	cd $(WEB) && npm ci --no-audit --no-fund
+	touch $@
+
+$(WEB)/dist/index.html: $(WEB)/node_modules/.installed $(WEB_SOURCES)
+	cd $(WEB) && npm run build
+
+web: $(WEB)/dist/index.html
+
+demo: install web
+	$(PY) -m scripts.demo
+
+test-web: web
+	cd $(WEB) && npm test
+
+test-py: install web
+	$(PY) -m pytest
+
+test: test-web test-py
+
+clean:
+	rm -rf $(VENV) $(WEB)/node_modules $(WEB)/dist data

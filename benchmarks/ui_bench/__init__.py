@@ -1,0 +1,1 @@
+"""UI benchmark: many vehicles live in Chromium (``python -m benchmarks.ui_bench``)."""

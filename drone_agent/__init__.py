@@ -1,0 +1,1 @@
+"""Skydrop's mission computer: agent link, mission, MAVSDK flight and vision landing."""

@@ -1,0 +1,164 @@
+"""Phases that fly the uploaded missions: take-off, en route, return take-off, returning.
+
+The autopilot flies the mission itself; these phases start it, watch its
+progress (one ``WAYPOINT_REACHED`` event per item) and fire ``AIRBORNE`` and
+``ARRIVED``. On ``resume`` they restart the mission where PX4 left it.
+"""
+
+from __future__ import annotations
+
+import asyncio
+from collections.abc import Sequence
+
+from skydrop_contracts.enums import AgentState, EventKind
+
+from ...vehicle.base import FlightMode, MissionItem
+from ..machine import Trigger
+from .base import Phase
+
+MISSION_MODES = frozenset({FlightMode.MISSION, FlightMode.TAKEOFF})
+HOLD_MODES = frozenset({FlightMode.HOLD})
+ARMABLE_MODES = frozenset(
+    {FlightMode.HOLD, FlightMode.MISSION, FlightMode.READY, FlightMode.TAKEOFF, FlightMode.POSCTL}
+)
+
+
+class _MissionPhase(Phase):
+    """Watches mission progress and reports each reached item once."""
+
+    def items(self) -> Sequence[MissionItem]:
+        raise NotImplementedError
+
+    async def _start(self) -> Trigger | None:
+        result = await self.ctx.command_mode(MISSION_MODES, self.ctx.vehicle.start_mission())
+        if not result.ok:
+            return await self.failed("start mission", result)
+        return None
+
+    async def _report_progress(self) -> bool:
+        """Emit reached items; true once the whole mission is flown."""
+        st = self.ctx.vehicle.state()
+        items = self.items()
+        if st.mission_total not in (0, len(items)):
+            return False  # progress of another (older) mission; 0: not known yet (after an agent restart)
+        reached = self.ctx.notes.get("reached", -1)
+        for index in range(reached + 1, min(st.mission_current, len(items))):
+            item = items[index]
+            await self.ctx.emit(
+                EventKind.WAYPOINT_REACHED,
+                f"reached item {index + 1} of {len(items)}",
+                index=index,
+                total=len(items),
+                lat_deg=item.point.lat,
+                lon_deg=item.point.lon,
+                alt_amsl_m=item.point.alt_amsl,
+            )
+            self.ctx.notes["reached"] = index
+        return st.mission_current >= len(items)
+
+
+class _TakeoffBase(_MissionPhase):
+    """Done when airborne at the take-off item's altitude (or past it)."""
+
+    async def _arm_and_start(self) -> Trigger | None:
+        vehicle = self.ctx.vehicle
+        if not vehicle.state().armed:
+            if vehicle.state().flight_mode not in ARMABLE_MODES:
+                # PX4 refuses to arm in the land mode it stays in after a touchdown.
+                result = await self.ctx.command_mode(HOLD_MODES, vehicle.hold())
+                if not result.ok:
+                    return await self.failed("switch to hold before arming", result)
+            result = await vehicle.arm()
+            f = self.ctx.settings.flight
+            for _ in range(f.arm_retries):
+                if result.ok:
+                    break
+                await asyncio.sleep(f.arm_retry_s)  # health checks settle a moment after a landing
+                result = await vehicle.arm()
+            if not result.ok:
+                return await self.failed("arm", result)
+        return await self._start()
+
+    async def update(self) -> Trigger | None:
+        await self._report_progress()
+        st = self.ctx.vehicle.state()
+        target = self.items()[0].point.alt_amsl
+        if (
+            st.in_air
+            and st.position is not None
+            and (
+                st.mission_current >= 1
+                or st.position.alt_amsl >= target - self.ctx.settings.flight.acceptance_radius_m
+            )
+        ):
+            return Trigger.AIRBORNE
+        return Trigger.FAULT if self.timed_out() else None
+
+
+class TakeoffPhase(_TakeoffBase):
+    """Arm and start M; its first item takes off at dp_1."""
+
+    state = AgentState.TAKEOFF
+
+    def items(self) -> Sequence[MissionItem]:
+        return self.ctx.require_delivery().outbound_items
+
+    async def activate(self, resuming: bool) -> Trigger | None:
+        if not resuming:
+            self.ctx.notes["reached"] = -1
+        return await self._arm_and_start()
+
+
+class EnroutePhase(_MissionPhase):
+    """Fly M to the approach point over dp_n."""
+
+    state = AgentState.ENROUTE
+
+    def items(self) -> Sequence[MissionItem]:
+        return self.ctx.require_delivery().outbound_items
+
+    async def activate(self, resuming: bool) -> Trigger | None:
+        self.ctx.expected_modes = MISSION_MODES
+        return await self._start() if resuming else None
+
+    async def update(self) -> Trigger | None:
+        if await self._report_progress():
+            return Trigger.ARRIVED
+        st = self.ctx.vehicle.state()
+        if st.mission_total == len(self.items()) and st.mission_current >= len(self.items()) - 1:
+            # On the last leg: PX4 switches to hold (loiter) as the mission ends, maybe before
+            # its progress says so; that is the mission's end, not someone else's hold.
+            self.ctx.expected_modes = MISSION_MODES | HOLD_MODES
+        return Trigger.FAULT if self.timed_out() else None
+
+
+class ReturnTakeoffPhase(_TakeoffBase):
+    """Upload R on the roof, arm and start it; its first item takes off at dp_n."""
+
+    state = AgentState.RETURN_TAKEOFF
+
+    def items(self) -> Sequence[MissionItem]:
+        return self.ctx.require_delivery().inbound_items
+
+    async def activate(self, resuming: bool) -> Trigger | None:
+        if not resuming:
+            self.ctx.notes["reached"] = -1
+            result = await self.ctx.vehicle.upload_mission(self.items())
+            if not result.ok:
+                return await self.failed("upload return mission", result)
+            await self.ctx.emit(
+                EventKind.MISSION_UPLOADED,
+                "return mission uploaded",
+                mission="R",
+                items=len(self.items()),
+            )
+        return await self._arm_and_start()
+
+
+class ReturningPhase(EnroutePhase):
+    """Fly R to the approach point over dp_1."""
+
+    state = AgentState.RETURNING
+
+    def items(self) -> Sequence[MissionItem]:
+        return self.ctx.require_delivery().inbound_items

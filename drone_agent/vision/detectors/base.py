@@ -1,0 +1,44 @@
+"""The detector plug: one small interface, one file per kind, chosen by config name.
+
+A detector takes a BGR uint8 frame (any size; the camera gives 900 × 720)
+and returns the H pads it sees, best first. Pixels are (col, row), 0-based
+centres, in the frame given. ``center_px`` is the pad's centre (where the
+H's crossbar centre is), which under a fisheye is not the centre of its box:
+use it for geolocation.
+"""
+
+from __future__ import annotations
+
+import abc
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True, slots=True)
+class Detection:
+    box_px: tuple[float, float, float, float]  # x0, y0, x1, y1
+    center_px: tuple[float, float]  # col, row
+    score: float  # 0..1
+
+
+class Detector(abc.ABC):
+    #: The config name that selects this detector (``make_detector``).
+    name: str
+
+    @abc.abstractmethod
+    def detect(self, image_bgr: np.ndarray) -> list[Detection]:
+        """H pads in the frame, best score first."""
+
+
+def check_frame(image_bgr: np.ndarray) -> None:
+    """Refuse what is not a BGR uint8 frame, with a clear message."""
+    if (
+        not isinstance(image_bgr, np.ndarray)
+        or image_bgr.dtype != np.uint8
+        or image_bgr.ndim != 3
+        or image_bgr.shape[2] != 3
+    ):
+        raise ValueError("a frame must be a BGR uint8 array of shape (height, width, 3)")
+    if image_bgr.shape[0] < 16 or image_bgr.shape[1] < 16:
+        raise ValueError(f"frame too small: {image_bgr.shape[1]}x{image_bgr.shape[0]}")

@@ -1,0 +1,223 @@
+"""Classical H detector: threshold, contours and the shape of the H. Baseline and fallback.
+
+On an image pyramid (so a stroke is never wider than the threshold's window),
+both polarities of a local-mean threshold give blobs; a blob is an H when its
+outline fills 40–85 % of its hull and, turned upright and stretched onto a
+canonical patch, overlaps an H template with IoU ≥ 0.66 (two uprights, one
+crossbar, empty notches between them).
+The centre is the blob's area centroid. The H covers about 0.6 of a pad's side,
+so the box reported is the pad's (the H's oriented extent / 0.6), which is
+what the SSD reports and what ``evaluate`` scores.
+
+:func:`find_h` also refines an SSD box: the H nearest the box centre inside it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from drone_agent.vision.detectors.base import Detection, Detector, check_frame
+from drone_agent.vision.fisheye import FisheyeModel
+
+H_HEIGHT = 0.60  # of the pad side (drone_agent.sim.camera.designs)
+_CANON = (21, 30)  # (width, height) of the canonical H patch
+_TEMPLATE_H = np.array(
+    [
+        [0, 0],
+        [11, 0],
+        [11, 24.5],
+        [31, 24.5],
+        [31, 0],
+        [42, 0],
+        [42, 60],
+        [31, 60],
+        [31, 35.5],
+        [11, 35.5],
+        [11, 60],
+        [0, 60],
+    ],
+    np.int32,
+).reshape(-1, 1, 2)
+
+
+def _template_mask() -> np.ndarray:
+    mask = np.zeros(_CANON[::-1], np.uint8)
+    pts = _TEMPLATE_H.reshape(-1, 2).astype(np.float64) * (_CANON[0] / 42.0, _CANON[1] / 60.0)
+    cv2.fillPoly(mask, [np.round(pts - 0.5).astype(np.int32)], 1)
+    return mask
+
+
+_TEMPLATE_MASK = _template_mask()
+
+
+def _layout_iou(
+    contour: np.ndarray, center: tuple[float, float], size: tuple[float, float], angle_deg: float
+) -> float:
+    """IoU of the blob, turned upright and stretched to the canonical patch, with the H template."""
+    w, h = size
+    if w > h:  # make the long side (the uprights) vertical
+        w, h, angle_deg = h, w, angle_deg + 90.0
+    a = math.radians(angle_deg)
+    rot = np.array([[math.cos(a), math.sin(a)], [-math.sin(a), math.cos(a)]])
+    pts = (contour.reshape(-1, 2) - center) @ rot.T
+    pts = pts * (_CANON[0] / w, _CANON[1] / h) + (_CANON[0] / 2, _CANON[1] / 2)
+    mask = np.zeros(_CANON[::-1], np.uint8)
+    cv2.fillPoly(mask, [np.round(pts - 0.5).astype(np.int32)], 1)
+    inter = int(np.count_nonzero(mask & _TEMPLATE_MASK))
+    union = int(np.count_nonzero(mask | _TEMPLATE_MASK))
+    return inter / union if union else 0.0
+
+
+@dataclass(frozen=True, slots=True)
+class HBlob:
+    center_px: tuple[float, float]
+    pad_box_px: tuple[float, float, float, float]
+    score: float
+    height_px: float  # length of the H's uprights
+    outline_px: np.ndarray  # (N, 2) the H's outline, float pixels of the searched image
+
+
+def undistorted_centroid(outline_px: np.ndarray, model: FisheyeModel) -> tuple[float, float] | None:
+    """The H's area centroid taken on the perspective (pinhole) image plane, back in fisheye pixels.
+
+    A fisheye squeezes the side of the H farther from the image centre, which
+    pulls the plain pixel centroid off the pad centre by a few pixels when the
+    pad is large; in the pinhole plane the flat pad is only projectively
+    distorted. None when the outline reaches past 80° off axis.
+    """
+    pts = np.asarray(outline_px, np.float64)
+    seg = np.roll(pts, -1, axis=0) - pts
+    steps = np.maximum(1, np.ceil(np.hypot(*seg.T) / 2.0)).astype(
+        int
+    )  # densify: straight in pixels is curved on the plane
+    dense = np.concatenate(
+        [
+            p + seg[i] * np.arange(n)[:, None] / n
+            for i, (p, n) in enumerate(zip(pts, steps, strict=True))
+        ]
+    )
+    rays = model.pixel_to_ray(dense[:, 0], dense[:, 1])
+    if np.any(rays[:, 2] < 0.17):
+        return None
+    plane = (rays[:, :2] / rays[:, 2:]).astype(np.float32)
+    m = cv2.moments(plane.reshape(-1, 1, 2))
+    if abs(m["m00"]) < 1e-12:
+        return None
+    c = np.array([m["m10"] / m["m00"], m["m01"] / m["m00"], 1.0])
+    col, row = model.ray_to_pixel(c / np.linalg.norm(c))
+    return float(col), float(row)
+
+
+def _is_h(
+    contour: np.ndarray, min_area: float
+) -> tuple[float, tuple[float, float], float, float] | None:
+    """(score, centroid, length, angle) when the contour looks like an H."""
+    if len(contour) < 8:
+        return None
+    area = cv2.contourArea(contour)
+    if area < min_area:
+        return None
+    rect_center, (w, h), angle = cv2.minAreaRect(contour)
+    length, breadth = max(w, h), min(w, h)
+    if breadth <= 0 or not 1.05 <= length / breadth <= 2.5:
+        return None
+    hull = cv2.convexHull(contour, returnPoints=False)
+    hull_area = cv2.contourArea(contour[hull[:, 0]])
+    if hull_area <= 0:
+        return None
+    solidity = area / hull_area
+    if not 0.40 <= solidity <= 0.85:
+        return None
+    m = cv2.moments(contour)
+    if m["m00"] <= 0:
+        return None
+    cx, cy = m["m10"] / m["m00"], m["m01"] / m["m00"]
+    layout = _layout_iou(contour, (rect_center[0], rect_center[1]), (w, h), angle)
+    if layout < 0.66:
+        return None
+    score = float(np.clip(0.3 + (layout - 0.66) / 0.26 * 0.7, 0.0, 1.0))
+    if w < h:
+        angle += 90.0  # the angle of the long side (the uprights)
+    return score, (cx, cy), length, angle
+
+
+def find_h(gray: np.ndarray, min_side_px: float = 10.0, levels: int = 4) -> list[HBlob]:
+    """All H blobs of a grayscale image, best first, in its pixel coordinates."""
+    found: list[HBlob] = []
+    img = gray
+    scale = 1.0
+    for _ in range(levels):
+        if min(img.shape[:2]) < 32:
+            break
+        min_area = max(30.0, (min_side_px / scale) ** 2 * 0.15)
+        for polarity in (cv2.THRESH_BINARY, cv2.THRESH_BINARY_INV):
+            c = (
+                -15 if polarity == cv2.THRESH_BINARY else 15
+            )  # pads are painted for contrast; textures are not
+            mask = cv2.adaptiveThreshold(img, 255, cv2.ADAPTIVE_THRESH_MEAN_C, polarity, 31, c)
+            contours, _ = cv2.findContours(mask, cv2.RETR_LIST, cv2.CHAIN_APPROX_SIMPLE)
+            for cnt in contours:
+                res = _is_h(cnt, min_area=min_area)
+                if res is None:
+                    continue
+                score, (cx, cy), length, angle = res
+                side = length / H_HEIGHT / 2.0
+                corners = cv2.boxPoints(((cx, cy), (2 * side, 2 * side), angle))
+                x0, y0 = corners.min(axis=0)
+                x1, y1 = corners.max(axis=0)
+                s = scale
+                # Ties go to the finer level, whose centroid is more precise.
+                score -= 0.001 * math.log2(s)
+                outline = (cnt.reshape(-1, 2).astype(np.float64) + 0.5) * s - 0.5
+                found.append(
+                    HBlob(
+                        ((cx + 0.5) * s - 0.5, (cy + 0.5) * s - 0.5),
+                        (x0 * s, y0 * s, x1 * s, y1 * s),
+                        score,
+                        length * s,
+                        outline,
+                    )
+                )
+        img = cv2.pyrDown(img)
+        scale *= 2.0
+    return _dedupe(found)
+
+
+def _dedupe(blobs: list[HBlob]) -> list[HBlob]:
+    """One blob per H: keep the best of those whose centres are within a quarter of its size."""
+    blobs = sorted(blobs, key=lambda b: -b.score)
+    kept: list[HBlob] = []
+    for b in blobs:
+        if all(
+            math.dist(b.center_px, k.center_px) > 0.25 * max(b.height_px, k.height_px) for k in kept
+        ):
+            kept.append(b)
+    return kept
+
+
+class ClassicalDetector(Detector):
+    name = "classical"
+
+    def __init__(self, min_score: float = 0.3, lens: FisheyeModel | None = None) -> None:
+        self.min_score = min_score
+        self.lens = lens  # when given, centres are taken on the undistorted plane
+
+    def detect(self, image_bgr: np.ndarray) -> list[Detection]:
+        check_frame(image_bgr)
+        gray = cv2.cvtColor(image_bgr, cv2.COLOR_BGR2GRAY)
+        h, w = gray.shape
+        out = []
+        for b in find_h(gray):
+            if b.score < self.min_score:
+                continue
+            x0, y0, x1, y1 = b.pad_box_px
+            box = (max(0.0, x0), max(0.0, y0), min(w - 1.0, x1), min(h - 1.0, y1))
+            center = (
+                undistorted_centroid(b.outline_px, self.lens) if self.lens is not None else None
+            ) or b.center_px
+            out.append(Detection(box_px=box, center_px=center, score=b.score))
+        return out

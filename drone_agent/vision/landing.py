@@ -1,0 +1,486 @@
+"""The vision precision landing: the paper's Algorithm 1 as a pure, stepped controller.
+
+For the agent's precision-landing phase, every control step (``LandingConfig.
+setpoint_rate_hz``, stream the result through MAVSDK offboard)::
+
+    lander = PrecisionLander(config, calibration, target_guess_ned_m=np.zeros(3), reference=dp_n)
+    step = lander.update(sample, detector.detect(frame))
+    vehicle.set_velocity_ned(*step.velocity_ned_m_s, yaw_rad=step.yaw_rad)
+    for kind, message, body in step.events: emit(kind, message, **body)
+    if step.give_up: position landing on step.estimate_geo or dp_n
+    if step.touchdown: stop streaming, the vehicle is on the pad
+
+Frames and units: NED metres about ``reference`` (a GeoPoint; the agent uses
+dp_n, so ``target_guess_ned_m`` is (0, 0, 0) and estimates come back as lat/lon
+in ``LandingStep.estimate_geo``); ``VehicleSample.position_ned_m`` is the
+vehicle's centre of mass in that frame, ``R_ned_body`` rotates body FRD into
+NED (``VehicleSample.from_euler`` builds it from roll/pitch/yaw), ``range_m`` is
+the downward range finder's distance along the beam (None or invalid → the
+height comes from the altitude against the target's altitude). The camera
+frames and the mount are those of :mod:`drone_agent.vision.fisheye`.
+
+Algorithm 1: ``L_tmp ← P.position()``; when the marker is detected
+``L ← GeoLocation(P, C)`` and ``L_tmp ← L``, else ``L ← L_tmp`` (the last
+estimate); ``V_cmd ← Guidance(L, P)``. Around it: the not-found policy over
+dp_n (position landing, or an expanding-square search first), and the lost
+policy during the descent (stop descending and hold on the last estimate,
+climb to reacquire, finally give up to a position landing); below
+``blind_height_m`` the pad overfills the fisheye, fixes are biased and not
+used, and the descent goes on on the last estimate. Every decision is an event.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from enum import StrEnum
+from typing import Any
+
+import numpy as np
+
+from drone_agent.vision.config import LandingConfig, NotFoundPolicy
+from drone_agent.vision.detectors.base import Detection
+from drone_agent.vision.filters import make_filter
+from drone_agent.vision.fisheye import CameraCalibration, rotation_from_rpy
+from drone_agent.vision.geolocate import (
+    GeolocationError,
+    lens_height_from_range,
+    lens_position_ned,
+    marker_geo,
+    relative_position,
+)
+from drone_agent.vision.guidance import descent_speed, horizontal_velocity
+from skydrop_contracts.enums import EventKind
+from skydrop_contracts.geo import GeoPoint, LocalProjection
+
+
+class LandingPhase(StrEnum):
+    ACQUIRING = "acquiring"  # over the point, marker not seen yet
+    SEARCHING = "searching"  # flying the search pattern
+    DESCENDING = "descending"  # tracking the marker down
+    HOLDING = "holding"  # marker lost: height held on the last estimate
+    REACQUIRING = "reacquiring"  # marker lost: climbing to see it again
+    TOUCHDOWN = "touchdown"  # on the pad
+    POSITION_LANDING = "position_landing"  # vision gave up: the agent lands by position
+
+
+@dataclass(frozen=True)
+class VehicleSample:
+    """The vehicle at one control step (see the module docstring for frames)."""
+
+    t_s: float
+    position_ned_m: np.ndarray
+    velocity_ned_m_s: np.ndarray
+    R_ned_body: np.ndarray  # noqa: N815
+    range_m: float | None = None
+
+    @classmethod
+    def from_euler(
+        cls,
+        t_s: float,
+        position_ned_m: np.ndarray | tuple[float, float, float],
+        velocity_ned_m_s: np.ndarray | tuple[float, float, float],
+        roll_rad: float,
+        pitch_rad: float,
+        yaw_rad: float,
+        range_m: float | None = None,
+    ) -> VehicleSample:
+        return cls(
+            t_s,
+            np.asarray(position_ned_m, float),
+            np.asarray(velocity_ned_m_s, float),
+            rotation_from_rpy(roll_rad, pitch_rad, yaw_rad),
+            range_m,
+        )
+
+    @classmethod
+    def from_geo(
+        cls,
+        t_s: float,
+        position: GeoPoint,
+        reference: GeoPoint,
+        velocity_ned_m_s: tuple[float, float, float],
+        attitude_rpy_rad: tuple[float, float, float],
+        range_m: float | None = None,
+    ) -> VehicleSample:
+        """From telemetry: a GeoPoint position re-expressed about the lander's reference."""
+        ned = LocalProjection.at(reference).to_ned(position)
+        return cls.from_euler(
+            t_s,
+            (ned.north_m, ned.east_m, ned.down_m),
+            velocity_ned_m_s,
+            *attitude_rpy_rad,
+            range_m=range_m,
+        )
+
+    @property
+    def yaw_rad(self) -> float:
+        return math.atan2(self.R_ned_body[1, 0], self.R_ned_body[0, 0])
+
+
+LandingEvent = tuple[EventKind, str, dict[str, Any]]
+
+
+@dataclass(frozen=True)
+class LandingStep:
+    velocity_ned_m_s: np.ndarray  # setpoint to stream (down positive)
+    yaw_rad: float  # heading setpoint: the heading the landing started with
+    phase: LandingPhase
+    detected: bool  # a usable detection in this step's frame
+    estimate_ned_m: np.ndarray | None  # L: the filtered (or latest) marker estimate
+    estimate_geo: GeoPoint | None  # the same in lat/lon/AMSL, when a reference was given
+    fix_ned_m: np.ndarray | None  # this frame's own GeoLocation, None when not seen
+    height_m: float | None  # lens height above the pad used for the fix
+    #: Horizontal distance from the vehicle to the estimate: where the camera puts the marker
+    #: relative to the vehicle, with no GPS error in it when the filter is the relative one.
+    offset_m: float | None = None
+    touchdown: bool = False
+    give_up: bool = False  # land by position (on estimate_geo if any, else dp_n)
+    events: list[LandingEvent] = field(default_factory=list)
+
+    @property
+    def done(self) -> bool:
+        return self.touchdown or self.give_up
+
+
+class PrecisionLander:
+    #: Consecutive far-off fixes after which they are believed (the first lock was a false one).
+    JUMPS_TO_ACCEPT = 10
+
+    def __init__(
+        self,
+        config: LandingConfig,
+        calibration: CameraCalibration,
+        target_guess_ned_m: np.ndarray | tuple[float, float, float],
+        reference: GeoPoint | None = None,
+    ) -> None:
+        self.config = config
+        self.calibration = calibration
+        self.guess = np.asarray(target_guess_ned_m, np.float64)
+        self.projection = LocalProjection.at(reference) if reference is not None else None
+        self.filter = make_filter(config)
+        self.phase = LandingPhase.ACQUIRING
+        self._t0: float | None = None
+        self._yaw: float | None = None
+        self._last_seen_t: float | None = None
+        self._lost_at_down: float | None = None
+        self._search_t0 = 0.0
+        self._last_estimate_event_t = -math.inf
+        self._jumps = 0
+
+    # ----------------------------------------------------------------- helpers
+
+    def _height(self, s: VehicleSample, target_down: float) -> float:
+        """Lens height above the pad: the range finder (tilt corrected) when it agrees with the
+        altitude above the target, else that altitude.
+
+        Off the roof's edge the beam meets the ground a storey below (or a parapet above the
+        pad): a geolocation at that height puts the marker metres away.
+        """
+        c = self.config
+        by_altitude = float(
+            target_down - lens_position_ned(self.calibration, s.position_ned_m, s.R_ned_body)[2]
+        )
+        if s.range_m is not None and math.isfinite(s.range_m) and 0.0 < s.range_m <= c.max_range_m:
+            by_range = lens_height_from_range(
+                self.calibration, s.range_m, s.R_ned_body, c.rangefinder_position_body_m
+            )
+            if abs(by_range - by_altitude) <= c.range_agreement_m + 0.1 * abs(by_altitude):
+                return by_range
+        return by_altitude
+
+    def _fix(
+        self, s: VehicleSample, detections: list[Detection], height: float
+    ) -> np.ndarray | None:
+        """GeoLocation of the best usable detection (nearest the estimate when tracking)."""
+        estimate = self.filter.estimate_ned_m
+        lens = lens_position_ned(self.calibration, s.position_ned_m, s.R_ned_body)
+        best: tuple[float, np.ndarray] | None = None
+        for d in detections:
+            if d.score < self.config.min_score:
+                continue
+            try:
+                fix = lens + relative_position(self.calibration, d.center_px, s.R_ned_body, height)
+            except GeolocationError:
+                continue
+            rank = -d.score if estimate is None else float(np.hypot(*(fix[:2] - estimate[:2])))
+            if best is None or rank < best[0]:
+                best = (rank, fix)
+        if best is None:
+            return None
+        if (
+            estimate is not None
+            and best[0] > self.config.max_jump_m + 0.1 * height
+            and self._tracking()
+        ):
+            self._jumps += 1  # far from the estimate: a false detection, unless it keeps coming
+            if self._jumps < self.JUMPS_TO_ACCEPT:
+                return None
+        self._jumps = 0
+        return best[1]
+
+    def _tracking(self) -> bool:
+        return self.phase in (LandingPhase.DESCENDING, LandingPhase.TOUCHDOWN)
+
+    def _geo(self, ned: np.ndarray | None) -> GeoPoint | None:
+        return (
+            marker_geo(self.projection, ned)
+            if (ned is not None and self.projection is not None)
+            else None
+        )
+
+    def _search_point(self, t: float) -> np.ndarray:
+        """Expanding square around the guess: legs of 1, 1, 2, 2, 3, 3 ... times the spacing."""
+        c = self.config
+        dist = (t - self._search_t0) * c.search_speed_m_s
+        pos = np.zeros(2)
+        directions = ((1, 0), (0, 1), (-1, 0), (0, -1))
+        k = 0
+        while dist > 0:
+            leg = c.search_leg_m * (k // 2 + 1)
+            run = min(leg, dist)
+            pos = pos + run * np.array(directions[k % 4], float)
+            dist -= run
+            k += 1
+        return self.guess[:2] + pos
+
+    # ----------------------------------------------------------------- the step
+
+    def update(self, s: VehicleSample, detections: list[Detection]) -> LandingStep:
+        c = self.config
+        events: list[LandingEvent] = []
+        t = s.t_s
+        if self._t0 is None:
+            self._t0, self._yaw = t, s.yaw_rad
+        assert self._yaw is not None
+        self.filter.predict(t, s.position_ned_m, s.velocity_ned_m_s)
+        estimate = self.filter.estimate_ned_m
+        target_down = float(estimate[2]) if estimate is not None else float(self.guess[2])
+        height = self._height(s, target_down)
+        if (
+            self.phase is LandingPhase.TOUCHDOWN
+        ):  # keep pressing gently until the autopilot sees the landing
+            return self._step(
+                s, np.array([0.0, 0.0, c.final_descent_m_s]), False, None, height, events
+            )
+        if self.phase is LandingPhase.POSITION_LANDING:
+            return self._step(s, np.zeros(3), False, None, height, events)
+
+        # Below the blind height the pad overfills the fisheye: a partial H's centroid is off by
+        # decimetres (Figure 7's spikes), so the descent finishes on the estimate held from above.
+        fix = self._fix(s, detections, height) if height > c.blind_height_m else None
+        accepted = fix is not None and self.filter.update(t, fix, height)
+        if accepted:
+            if self._last_seen_t is None:
+                events.append(
+                    (EventKind.MARKER_DETECTED, "marker detected", self._body(fix, height))
+                )
+            elif self.phase in (LandingPhase.HOLDING, LandingPhase.REACQUIRING):
+                events.append(
+                    (
+                        EventKind.MARKER_REACQUIRED,
+                        f"marker reacquired after {t - self._last_seen_t:.1f} s",
+                        self._body(fix, height),
+                    )
+                )
+            self._last_seen_t = t
+            self._lost_at_down = None
+            self.phase = LandingPhase.DESCENDING
+        estimate = self.filter.estimate_ned_m
+
+        if (
+            s.range_m is not None
+            and 0.0 < s.range_m <= c.touchdown_range_m
+            and self.phase is LandingPhase.DESCENDING
+        ):
+            self.phase = LandingPhase.TOUCHDOWN
+            events.append(
+                (
+                    EventKind.LANDING_DECISION,
+                    "touchdown on the pad",
+                    {"decision": "touchdown", **self._body(estimate, height)},
+                )
+            )
+            return self._step(
+                s,
+                np.array([0.0, 0.0, c.final_descent_m_s]),
+                accepted,
+                fix,
+                height,
+                events,
+                touchdown=True,
+            )
+
+        if self._last_seen_t is None:
+            return self._not_found(s, height, events)
+
+        assert estimate is not None
+        # Algorithm 1: guide on L (this frame's fix folded in, or the last estimate).
+        error = estimate[:2] - s.position_ned_m[:2]
+        v_ne = horizontal_velocity(c, error, s.velocity_ned_m_s[:2], s.yaw_rad)
+        unseen = t - self._last_seen_t
+        if accepted or height <= c.blind_height_m or unseen < c.lost_hold_after_s:
+            v_d = descent_speed(c, float(np.hypot(*error)), height)
+            if (
+                not accepted
+                and height <= c.blind_height_m
+                and self.phase is not LandingPhase.DESCENDING
+            ):
+                self.phase = LandingPhase.DESCENDING
+        else:
+            v_d = self._lost(s, unseen, height, estimate, events)
+            if self.phase is LandingPhase.POSITION_LANDING:
+                return self._step(s, np.zeros(3), False, None, height, events, give_up=True)
+        if accepted and t - self._last_estimate_event_t >= c.estimate_event_interval_s:
+            self._last_estimate_event_t = t
+            events.append(
+                (
+                    EventKind.LANDING_ESTIMATE,
+                    f"marker estimate at {height:.1f} m",
+                    self._body(estimate, height),
+                )
+            )
+        return self._step(s, np.array([v_ne[0], v_ne[1], v_d]), accepted, fix, height, events)
+
+    def _not_found(
+        self, s: VehicleSample, height: float, events: list[LandingEvent]
+    ) -> LandingStep:
+        c = self.config
+        assert self._t0 is not None
+        waited = s.t_s - self._t0
+        if self.phase is LandingPhase.ACQUIRING and waited > c.acquire_timeout_s:
+            if c.not_found_policy is NotFoundPolicy.SEARCH:
+                self.phase = LandingPhase.SEARCHING
+                self._search_t0 = s.t_s
+                events.append(
+                    (
+                        EventKind.LANDING_DECISION,
+                        f"marker not found in {waited:.0f} s: searching around the point",
+                        {"decision": "search", "reason": "marker_not_found"},
+                    )
+                )
+            else:
+                return self._give_up(
+                    s,
+                    height,
+                    events,
+                    f"marker not found in {waited:.0f} s: position landing on the point",
+                    "marker_not_found",
+                )
+        if self.phase is LandingPhase.SEARCHING and s.t_s - self._search_t0 > c.search_timeout_s:
+            return self._give_up(
+                s,
+                height,
+                events,
+                "marker not found by the search: position landing on the point",
+                "search_failed",
+            )
+        goal = self._search_point(s.t_s) if self.phase is LandingPhase.SEARCHING else self.guess[:2]
+        limit = c.search_speed_m_s if self.phase is LandingPhase.SEARCHING else None
+        v_ne = horizontal_velocity(
+            c, goal - s.position_ned_m[:2], s.velocity_ned_m_s[:2], s.yaw_rad, limit
+        )
+        return self._step(s, np.array([v_ne[0], v_ne[1], 0.0]), False, None, height, events)
+
+    def _lost(
+        self,
+        s: VehicleSample,
+        unseen: float,
+        height: float,
+        estimate: np.ndarray,
+        events: list[LandingEvent],
+    ) -> float:
+        """Down speed while the marker is unseen above the blind height; moves the phase on."""
+        c = self.config
+        if self._lost_at_down is None:
+            self._lost_at_down = float(s.position_ned_m[2])
+        if unseen >= c.lost_give_up_s:
+            self._give_up(
+                s,
+                height,
+                events,
+                f"marker lost for {unseen:.0f} s: position landing on the last estimate",
+                "marker_lost",
+            )
+            return 0.0
+        if unseen >= c.lost_climb_after_s:
+            if self.phase is not LandingPhase.REACQUIRING:
+                self.phase = LandingPhase.REACQUIRING
+                events.append(
+                    (
+                        EventKind.LANDING_DECISION,
+                        f"marker lost for {unseen:.1f} s: climbing to reacquire",
+                        {"decision": "climb", **self._body(estimate, height)},
+                    )
+                )
+            climbed = self._lost_at_down - float(s.position_ned_m[2])
+            return -c.climb_m_s if climbed < c.max_climb_m else 0.0
+        if self.phase is not LandingPhase.HOLDING:
+            self.phase = LandingPhase.HOLDING
+            events.append(
+                (
+                    EventKind.MARKER_LOST,
+                    f"marker lost at {height:.1f} m",
+                    self._body(estimate, height),
+                )
+            )
+            events.append(
+                (
+                    EventKind.LANDING_DECISION,
+                    "marker lost: descent stopped, holding on the last estimate",
+                    {"decision": "hold", **self._body(estimate, height)},
+                )
+            )
+        return 0.0
+
+    def _give_up(
+        self, s: VehicleSample, height: float, events: list[LandingEvent], message: str, reason: str
+    ) -> LandingStep:
+        self.phase = LandingPhase.POSITION_LANDING
+        estimate = self.filter.estimate_ned_m
+        events.append(
+            (
+                EventKind.LANDING_DECISION,
+                message,
+                {"decision": "position_land", "reason": reason, **self._body(estimate, height)},
+            )
+        )
+        return self._step(s, np.zeros(3), False, None, height, events, give_up=True)
+
+    def _body(self, ned: np.ndarray | None, height: float) -> dict[str, Any]:
+        body: dict[str, Any] = {"height_m": round(height, 3)}
+        if ned is not None:
+            body.update(north_m=round(float(ned[0]), 3), east_m=round(float(ned[1]), 3))
+            geo = self._geo(ned)
+            if geo is not None:
+                body.update(lat_deg=geo.lat, lon_deg=geo.lon, alt_amsl_m=round(geo.alt_amsl, 3))
+        return body
+
+    def _step(
+        self,
+        s: VehicleSample,
+        velocity: np.ndarray,
+        detected: bool,
+        fix: np.ndarray | None,
+        height: float,
+        events: list[LandingEvent],
+        touchdown: bool = False,
+        give_up: bool = False,
+    ) -> LandingStep:
+        estimate = self.filter.estimate_ned_m
+        return LandingStep(
+            velocity_ned_m_s=velocity,
+            yaw_rad=float(self._yaw if self._yaw is not None else s.yaw_rad),
+            phase=self.phase,
+            detected=detected,
+            estimate_ned_m=estimate,
+            estimate_geo=self._geo(estimate),
+            fix_ned_m=fix,
+            height_m=height,
+            offset_m=None
+            if estimate is None
+            else float(np.hypot(*(estimate[:2] - s.position_ned_m[:2]))),
+            touchdown=touchdown or self.phase is LandingPhase.TOUCHDOWN,
+            give_up=give_up or self.phase is LandingPhase.POSITION_LANDING,
+            events=events,
+        )

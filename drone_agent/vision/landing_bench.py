@@ -1,0 +1,392 @@
+"""Closed-loop vision landing bench: lock-step physics + renderer + detector + geolocation + guidance.
+
+    python -m drone_agent.vision.landing_bench --runs 50 --seed 0
+    python -m drone_agent.vision.landing_bench --runs 20 --compare      # profiles x filters
+
+Each run: the simulator's multicopter (PX4's position controller, tilt, wind
+0–10 m/s with gusts) climbs to 10 m above the roof 0–8 m off the marker; then
+every control step the camera renders the true pose through a slightly wrong
+"true" lens (the agent keeps the nominal calibration), with varied blur,
+brightness and noise and the stream's JPEG compression; the detector finds the
+pad, the lander (EKF-like position and attitude with GPS drift, the range
+finder) steers; no MAVLink. Faster than real time.
+
+Figures: touchdown error (true centre of mass to true marker, horizontal);
+the paper's RMSE (each run's marker estimates L during the descent against the
+mean of its estimates between 0 and 0.5 m height, then averaged over runs) as
+the paper computes it, which also counts the GPS drift of the navigation frame
+during the descent, and the same with that drift taken out; the RMSE of L
+against the true marker as the navigation frame sees it (true marker + the GPS
+drift at that moment: the frame the guidance steers in); the per-frame
+GeoLocation error (each fix against the marker where the navigation frame put
+it at that instant: the vision alone); the detection rate (frames with the
+pad in view in which it was found); time to land. Figure 7 of the paper
+(per-frame estimate error against height) goes to a PNG. The last line is JSON.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import random
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from drone_agent.sim.camera import CameraEffects, CameraRenderer, perturbed_calibration
+from drone_agent.sim.physics import AirframeConfig, ControlLimits, Multicopter, Setpoint
+from drone_agent.sim.rotation import quat_to_mat
+from drone_agent.sim.sensors import Estimator, Gps, NoiseConfig, RangeFinder
+from drone_agent.sim.wind import WindConfig, WindModel
+from drone_agent.sim.world import World
+from drone_agent.vision.config import DescentProfile, EstimateFilter, LandingConfig
+from drone_agent.vision.detectors import DETECTOR_NAMES, Detector, make_detector
+from drone_agent.vision.fisheye import CameraCalibration
+from drone_agent.vision.landing import LandingPhase, PrecisionLander, VehicleSample
+from drone_agent.vision.progress import Progress
+
+DESIGNS = (
+    "h_square",
+    "h_circle",
+    "h_square_inverse_border",
+    "h_polygon_border",
+    "h_circle_inverse",
+    "h_bare_border",
+)
+DEFAULT_FIGURE = Path("benchmarks") / "out" / "landing_fig7.png"
+
+
+@dataclass(frozen=True)
+class Scenario:
+    seed: int
+    offset_ne_m: tuple[float, float]
+    yaw_rad: float
+    wind: WindConfig
+    effects: CameraEffects
+    design: str
+
+    @classmethod
+    def draw(cls, seed: int) -> Scenario:
+        rng = np.random.default_rng([seed, 77])
+        r, a = 8.0 * math.sqrt(float(rng.random())), float(rng.uniform(0, 2 * math.pi))
+        return cls(
+            seed=seed,
+            offset_ne_m=(r * math.cos(a), r * math.sin(a)),
+            yaw_rad=float(rng.uniform(-math.pi, math.pi)),
+            wind=WindConfig(
+                speed_m_s=float(rng.uniform(0, 10)),
+                from_direction_deg=float(rng.uniform(0, 360)),
+                gust_std_m_s=float(rng.uniform(0, 2)),
+            ),
+            effects=CameraEffects(
+                motion_blur_px=float(rng.uniform(0, 3)),
+                brightness=float(rng.uniform(0.6, 1.4)),
+                brightness_variation=0.2,
+                noise_std=float(rng.uniform(1, 5)),
+                jpeg_quality=85,  # what the MJPEG stream does to every frame
+            ),
+            design=str(rng.choice(DESIGNS)),
+        )
+
+
+@dataclass
+class RunResult:
+    scenario: Scenario
+    landed: bool
+    gave_up: bool
+    touchdown_error_m: float
+    on_marker: bool
+    time_to_land_s: float
+    detection_rate: float
+    paper_rmse_m: float
+    paper_rmse_drift_free_m: float
+    true_rmse_m: float
+    fix_true_rmse_m: float
+    heights: list[float] = field(default_factory=list)
+    fix_errors: list[float] = field(default_factory=list)
+
+
+def _rmse(values: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(np.sum(values**2, axis=1)))) if len(values) else float("nan")
+
+
+def run_one(
+    scn: Scenario,
+    world: World,
+    calibration: CameraCalibration,
+    detector: Detector,
+    config: LandingConfig,
+    start_height_m: float = 10.0,
+    dt: float = 0.05,
+    max_s: float = 240.0,
+) -> RunResult:
+    m = world.marker("destination")
+    m = dataclasses.replace(m, design=scn.design)
+    world = dataclasses.replace(world, markers=(m,))
+    marker = np.array([m.north_m, m.east_m, world.ground_alt_amsl - m.alt_amsl])
+    true_cal = perturbed_calibration(calibration, np.random.default_rng([scn.seed, 1]))
+    renderer = CameraRenderer(true_cal, world, effects=scn.effects, seed=scn.seed)
+    rng = random.Random(scn.seed)
+    noise = NoiseConfig()
+    gps, lidar = Gps(noise, world, rng), RangeFinder(noise, world, rng)
+    estimator = Estimator(noise, gps, rng)
+    start = marker[:2] + np.array(scn.offset_ne_m)
+    mc = Multicopter(
+        AirframeConfig(),
+        ControlLimits(),
+        world,
+        wind=WindModel(scn.wind, random.Random(scn.seed + 1)),
+        start_north_m=float(start[0]),
+        start_east_m=float(start[1]),
+        start_yaw_rad=scn.yaw_rad,
+    )
+    mc.armed = True
+    hover = (float(start[0]), float(start[1]), float(marker[2] - start_height_m))
+    mc.setpoint = Setpoint.position(*hover, yaw_rad=scn.yaw_rad)
+    t = 0.0
+    while t < 60.0:  # climb and settle (the approach phase's hover), no camera needed
+        state = mc.step(dt)
+        gps.read(state, dt)
+        t += dt
+        if (
+            abs(state.position_ned_m[2] - hover[2]) < 0.1
+            and math.hypot(*state.velocity_ned_m_s) < 0.2
+            and t > 5.0
+        ):
+            break
+    # The agent only knows dp_n (the marker's surveyed point): its guess, in the navigation frame.
+    lander = PrecisionLander(config, calibration, marker + np.array(gps.drift_ned_m))
+    t0 = t
+    in_view = found = 0
+    # height, this frame's fix, the estimate L, the GPS drift, the navigation error (estimate - truth)
+    log: list[tuple[float, np.ndarray | None, np.ndarray, np.ndarray, np.ndarray]] = []
+    landed = gave_up = False
+    while t - t0 < max_s:
+        state = mc.state
+        gps.read(state, dt)
+        est = estimator.update(state, dt)
+        reading = lidar.read(state)
+        R_true = np.array(quat_to_mat(state.quaternion))  # noqa: N806
+        sample = VehicleSample(
+            t,
+            np.array(est.position_ned_m),
+            np.array(est.velocity_ned_m_s),
+            np.array(quat_to_mat(est.quaternion)),
+            reading.distance_m if reading.valid else None,
+        )
+        frame = renderer.render(np.array(state.position_ned_m), R_true, t)
+        detections = detector.detect(frame)
+        step = lander.update(sample, detections)
+        if renderer.project_marker("destination", np.array(state.position_ned_m), R_true).visible:
+            in_view += 1
+            found += step.detected
+        if step.estimate_ned_m is not None and step.height_m is not None:
+            fix = step.fix_ned_m[:2] if step.fix_ned_m is not None else None
+            nav_error = np.array(est.position_ned_m[:2]) - np.array(state.position_ned_m[:2])
+            log.append(
+                (
+                    step.height_m,
+                    fix,
+                    step.estimate_ned_m[:2],
+                    np.array(gps.drift_ned_m[:2]),
+                    nav_error,
+                )
+            )
+        if step.give_up:
+            gave_up = True
+            break
+        vn, ve, vd = (float(v) for v in step.velocity_ned_m_s)
+        mc.setpoint = Setpoint.velocity(vn, ve, vd, yaw_rad=step.yaw_rad)
+        state = mc.step(dt)
+        t += dt
+        if state.on_ground and lander.phase in (LandingPhase.TOUCHDOWN, LandingPhase.DESCENDING):
+            landed = True
+            break
+    pos = np.array(mc.state.position_ned_m)
+    err = pos[:2] - marker[:2]
+    c, s = math.cos(m.heading_rad), math.sin(m.heading_rad)
+    along, across = err[0] * c + err[1] * s, -err[0] * s + err[1] * c
+    on_marker = landed and abs(along) <= m.size_m / 2 and abs(across) <= m.size_m / 2
+    # L (Algorithm 1: held when unseen) at every step; per-frame fixes where the pad was found.
+    heights = np.array([e[0] for e in log])
+    es = np.array([e[2] for e in log]).reshape(-1, 2)
+    drift = np.array([e[3] for e in log]).reshape(-1, 2)
+    nav = np.array([e[4] for e in log]).reshape(-1, 2)
+    seen = np.array([e[1] is not None for e in log], bool)
+    fx = np.array([e[1] for e in log if e[1] is not None]).reshape(-1, 2)
+    descent = heights <= start_height_m + 0.5
+    near = heights <= 0.5
+
+    def paper(values: np.ndarray) -> float:
+        """RMSE of the descent's estimates about the mean of those between 0 and 0.5 m height."""
+        return _rmse(values[descent] - values[near].mean(axis=0)) if near.any() else float("nan")
+
+    # Fixes are the vision alone against the marker where the navigation frame put it at that
+    # instant; the estimate is against the marker where the slow GPS drift put it.
+    fix_errors = fx - (marker[:2] + nav[seen])
+    return RunResult(
+        scenario=scn,
+        landed=landed,
+        gave_up=gave_up,
+        touchdown_error_m=float(np.hypot(*err)),
+        on_marker=bool(on_marker),
+        time_to_land_s=t - t0,
+        detection_rate=found / in_view if in_view else 0.0,
+        paper_rmse_m=paper(es),
+        paper_rmse_drift_free_m=paper(es - drift),
+        true_rmse_m=_rmse((es - marker[:2] - drift)[descent]),
+        fix_true_rmse_m=_rmse(fix_errors[descent[seen]]),
+        heights=heights[seen].tolist(),
+        fix_errors=np.hypot(*fix_errors.T).tolist() if len(fx) else [],
+    )
+
+
+def summarize(results: list[RunResult]) -> dict[str, float | int]:
+    errs = np.array([r.touchdown_error_m for r in results])
+
+    def mean(key: str) -> float:
+        vals = [getattr(r, key) for r in results if math.isfinite(getattr(r, key))]
+        return round(float(np.mean(vals)), 4) if vals else float("nan")
+
+    return {
+        "runs": len(results),
+        "runs_on_marker": sum(r.on_marker for r in results),
+        "runs_gave_up": sum(r.gave_up for r in results),
+        "touchdown_error_mean_m": round(float(errs.mean()), 4),
+        "touchdown_error_p95_m": round(float(np.percentile(errs, 95)), 4),
+        "touchdown_error_max_m": round(float(errs.max()), 4),
+        "paper_rmse_m": mean("paper_rmse_m"),
+        "paper_rmse_drift_free_m": mean("paper_rmse_drift_free_m"),
+        "true_rmse_m": mean("true_rmse_m"),
+        "per_frame_true_rmse_m": mean("fix_true_rmse_m"),
+        "detection_rate": mean("detection_rate"),
+        "time_to_land_mean_s": mean("time_to_land_s"),
+    }
+
+
+def figure7(results: list[RunResult], path: Path, title: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    for r in results:
+        ax.plot(r.heights, r.fix_errors, lw=0.6, alpha=0.5)
+    ax.set_xlabel("lens height above the pad (m)")
+    ax.set_ylabel("per-frame marker estimate error (m)")
+    ax.set_title(title)
+    ax.invert_xaxis()
+    ax.grid(alpha=0.3)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def bench(
+    args: argparse.Namespace, config: LandingConfig, detector: Detector, label: str
+) -> tuple[dict[str, float | int], list[RunResult]]:
+    world, calibration = World.load(), CameraCalibration.load()
+    results = []
+    print(
+        f"\n== {label}: profile {config.profile.value}, filter {config.filter.value}, detector {detector.name}"
+    )
+    print(
+        f"{'run':>4} {'offset m':>8} {'wind m/s':>8} {'design':>24} {'landed':>6} {'error m':>8} {'det rate':>8} {'paper rmse':>10} {'true rmse':>9} {'time s':>7}"
+    )
+    with Progress(args.runs, label) as bar:
+        for i in range(args.runs):
+            scn = Scenario.draw(args.seed * 100_000 + i)
+            r = run_one(scn, world, calibration, detector, config)
+            results.append(r)
+            state = "yes" if r.landed else ("gave up" if r.gave_up else "no")
+            print(
+                f"\r{i:>4} {math.hypot(*scn.offset_ne_m):>8.2f} {scn.wind.speed_m_s:>8.1f} {scn.design:>24} {state:>6} "
+                f"{r.touchdown_error_m:>8.3f} {r.detection_rate:>8.3f} {r.paper_rmse_m:>10.3f} {r.true_rmse_m:>9.3f} {r.time_to_land_s:>7.1f}",
+                flush=True,
+            )
+            bar.update(1, mean_err=float(np.mean([x.touchdown_error_m for x in results])))
+    summary = summarize(results)
+    for k, v in summary.items():
+        print(f"  {k:>24}: {v}")
+    return summary, results
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    p.add_argument("--runs", type=int, default=50)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--detector", choices=DETECTOR_NAMES, default="ssd")
+    p.add_argument(
+        "--profile",
+        choices=[v.value for v in DescentProfile],
+        default=LandingConfig().profile.value,
+    )
+    p.add_argument(
+        "--filter", choices=[v.value for v in EstimateFilter], default=LandingConfig().filter.value
+    )
+    p.add_argument(
+        "--compare",
+        action="store_true",
+        help="also run every profile x filter on the same scenarios",
+    )
+    p.add_argument(
+        "--figure", type=Path, default=DEFAULT_FIGURE, help="PNG of the paper's Figure 7"
+    )
+    args = p.parse_args(argv)
+    if args.runs < 1:
+        p.error("--runs must be at least 1")
+    try:
+        detector = make_detector(args.detector, lens=CameraCalibration.load().model)
+    except (ValueError, FileNotFoundError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    t0 = time.monotonic()
+    config = LandingConfig(profile=DescentProfile(args.profile), filter=EstimateFilter(args.filter))
+    summary, results = bench(args, config, detector, "main")
+    figure7(
+        results,
+        args.figure,
+        f"Estimate error vs height ({len(results)} runs, {config.profile.value} profile, {config.filter.value} filter)",
+    )
+    print(f"figure 7: {args.figure}")
+    out: dict[str, object] = {
+        **summary,
+        "profile": config.profile.value,
+        "filter": config.filter.value,
+        "detector": detector.name,
+    }
+    if args.compare:
+        comparison = {}
+        for profile in DescentProfile:
+            for flt in EstimateFilter:
+                if (profile, flt) == (config.profile, config.filter):
+                    continue
+                variant = LandingConfig(profile=profile, filter=flt)
+                comparison[f"{profile.value}+{flt.value}"], _ = bench(
+                    args, variant, detector, f"{profile.value}+{flt.value}"
+                )
+        comparison[f"{config.profile.value}+{config.filter.value}"] = summary
+        print(
+            "\nprofile+filter             mean m   p95 m   max m  paper rmse  true rmse  on marker"
+        )
+        for name, s in comparison.items():
+            print(
+                f"{name:<24} {s['touchdown_error_mean_m']:>7.3f} {s['touchdown_error_p95_m']:>7.3f} {s['touchdown_error_max_m']:>7.3f} {s['paper_rmse_m']:>11.3f} {s['true_rmse_m']:>10.3f} {s['runs_on_marker']:>6}/{s['runs']}"
+            )
+        out["comparison"] = comparison
+    out["wall_s"] = round(time.monotonic() - t0, 1)
+    print(json.dumps(out))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

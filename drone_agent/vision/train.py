@@ -1,0 +1,374 @@
+"""Train the H-pad detector from scratch on rendered frames and export it to ONNX.
+
+    nice -n 10 python -m drone_agent.vision.train --seed 0
+
+Steps: render ``--samples`` labelled frames with :class:`SceneSampler`
+(cached under ``data/vision/``), train :class:`SSDLite` (focal loss on the
+class, smooth L1 on box and centre) with AdamW and a cosine schedule,
+augmenting with flips and with blurred and brightness-changed copies (as the
+paper did), then export ``drone_agent/vision/models/ssd_hpad.onnx`` and its
+metadata JSON. Needs the ``train`` extra (torch, onnx); nothing at runtime
+imports this module. The same seed gives the same data and the same run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import time
+from pathlib import Path
+
+import cv2
+import numpy as np
+import torch
+import torch.nn.functional as F  # noqa: N812
+
+from drone_agent.sim.camera.effects import line_kernel
+from drone_agent.vision.anchors import (
+    AnchorSpec,
+    anchors_as_corners,
+    iou_matrix,
+    make_anchors,
+    match,
+)
+from drone_agent.vision.dataset import SceneSampler, resize_for_net
+from drone_agent.vision.fisheye import CameraCalibration
+from drone_agent.vision.progress import Progress
+from drone_agent.vision.ssd_net import SSDLite
+
+MODELS_DIR = Path(__file__).with_name("models")
+DEFAULT_MODEL = MODELS_DIR / "ssd_hpad.onnx"
+CACHE_DIR = Path("data") / "vision"
+
+
+CHUNK = 2000
+
+
+def build_dataset(seed: int, samples: int, size: int, cache_dir: Path) -> dict[str, np.ndarray]:
+    """Render (or load from the cache) the training frames at network size, JPEG-encoded.
+
+    Frames are cached in chunks of ``CHUNK`` (sample ``i`` of a seed never changes),
+    so asking for more samples renders only the new chunks.
+    """
+    chunks = [
+        _chunk(seed, k, min(CHUNK, samples - k * CHUNK), size, cache_dir)
+        for k in range(math.ceil(samples / CHUNK))
+    ]
+    out: dict[str, np.ndarray] = {}
+    for key in ("jpeg", "boxes", "centers", "ignore"):
+        out[key] = np.concatenate([c[key] for c in chunks])
+    for end, key in (("jpeg_end", "jpeg"), ("box_end", "boxes"), ("ignore_end", "ignore")):
+        offsets = np.cumsum([0] + [len(c[key]) for c in chunks[:-1]])
+        out[end] = np.concatenate([c[end] + off for c, off in zip(chunks, offsets, strict=True)])
+    return out
+
+
+def _chunk(seed: int, k: int, n: int, size: int, cache_dir: Path) -> dict[str, np.ndarray]:
+    path = cache_dir / f"train-seed{seed}-chunk{k}-n{n}-s{size}.npz"
+    if path.exists():
+        with np.load(path) as z:
+            return {key: z[key] for key in z.files}
+    sampler = SceneSampler(CameraCalibration.load(), seed=seed, split="train")
+    jpegs, boxes, centers, ignores = [], [], [], []
+    sx, sy = size / sampler.calibration.model.width, size / sampler.calibration.model.height
+    scale4 = np.array([sx, sy, sx, sy], np.float32)
+    with Progress(n, f"render chunk {k}") as bar:
+        for i in range(k * CHUNK, k * CHUNK + n):
+            s = sampler.sample(i)
+            ok, buf = cv2.imencode(
+                ".jpg", resize_for_net(s.image, size), [cv2.IMWRITE_JPEG_QUALITY, 95]
+            )
+            assert ok
+            jpegs.append(buf.tobytes())
+            boxes.append(s.boxes * scale4 / size)
+            centers.append(s.centers * scale4[:2] / size)
+            ignores.append(s.ignore * scale4 / size)
+            bar.update()
+    data = {
+        "jpeg": np.frombuffer(b"".join(jpegs), np.uint8),
+        "jpeg_end": np.cumsum([len(j) for j in jpegs]),
+        "box_end": np.cumsum([len(b) for b in boxes]),
+        "boxes": np.concatenate(boxes).reshape(-1, 4),
+        "centers": np.concatenate(centers).reshape(-1, 2),
+        "ignore_end": np.cumsum([len(b) for b in ignores]),
+        "ignore": np.concatenate(ignores).reshape(-1, 4),
+    }
+    cache_dir.mkdir(parents=True, exist_ok=True)
+    np.savez(path, **data)
+    return data
+
+
+class RenderedFrames(torch.utils.data.Dataset[tuple[torch.Tensor, torch.Tensor, torch.Tensor]]):
+    def __init__(self, data: dict[str, np.ndarray], anchors: np.ndarray, seed: int) -> None:
+        self.d = data
+        self.anchors = anchors
+        self.seed = seed
+        self.epoch = 0
+
+    def __len__(self) -> int:
+        return len(self.d["jpeg_end"])
+
+    def _slice(self, key: str, ends: str, i: int) -> np.ndarray:
+        e = self.d[ends]
+        return self.d[key][(e[i - 1] if i else 0) : e[i]]
+
+    def __getitem__(self, i: int) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        rng = np.random.default_rng([self.seed, self.epoch, i])
+        img = cv2.imdecode(self._slice("jpeg", "jpeg_end", i), cv2.IMREAD_COLOR)
+        boxes = self._slice("boxes", "box_end", i).copy()
+        centers = self._slice("centers", "box_end", i).copy()
+        ignore = self._slice("ignore", "ignore_end", i).copy()
+        img, boxes, centers, ignore = augment(rng, img, boxes, centers, ignore)
+        labels, targets = match(self.anchors, boxes, centers)
+        if len(ignore):
+            near = iou_matrix(anchors_as_corners(self.anchors), ignore).max(axis=1) >= 0.3
+            labels[near & (labels != 1)] = -1
+        x = torch.from_numpy(np.ascontiguousarray(img.transpose(2, 0, 1))).float().div_(255.0)
+        return x, torch.from_numpy(labels), torch.from_numpy(targets)
+
+
+def augment(
+    rng: np.random.Generator,
+    img: np.ndarray,
+    boxes: np.ndarray,
+    centers: np.ndarray,
+    ignore: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Flips, and blurred / brightness-changed copies of the frame."""
+    if rng.random() < 0.5:
+        img = img[:, ::-1]
+        boxes[:, [0, 2]] = 1.0 - boxes[:, [2, 0]]
+        ignore[:, [0, 2]] = 1.0 - ignore[:, [2, 0]]
+        centers[:, 0] = 1.0 - centers[:, 0]
+    if rng.random() < 0.5:
+        img = img[::-1]
+        boxes[:, [1, 3]] = 1.0 - boxes[:, [3, 1]]
+        ignore[:, [1, 3]] = 1.0 - ignore[:, [3, 1]]
+        centers[:, 1] = 1.0 - centers[:, 1]
+    img = np.ascontiguousarray(img)
+    if rng.random() < 0.25:
+        img = cv2.filter2D(
+            img, -1, line_kernel(float(rng.uniform(1.0, 3.0)), float(rng.uniform(0, math.pi)))
+        )
+    if rng.random() < 0.3:
+        img = cv2.convertScaleAbs(
+            img, alpha=float(rng.uniform(0.5, 1.7)), beta=float(rng.uniform(-20, 20))
+        )
+    return img, boxes, centers, ignore
+
+
+def focal_loss(
+    logits: torch.Tensor, labels: torch.Tensor, alpha: float = 0.25, gamma: float = 2.0
+) -> torch.Tensor:
+    valid = labels >= 0
+    y = (labels == 1).float()
+    p = torch.sigmoid(logits)
+    ce = F.binary_cross_entropy_with_logits(logits, y, reduction="none")
+    pt = p * y + (1 - p) * (1 - y)
+    w = (alpha * y + (1 - alpha) * (1 - y)) * (1 - pt).pow(gamma)
+    return (w * ce * valid.float()).sum()
+
+
+def load_onnx_weights(model: SSDLite, path: str) -> None:
+    """Start from an exported model: its convolutions carry the batch norms folded in.
+
+    Convolutions are matched in execution order; each batch norm becomes the
+    identity plus the folded bias and stays frozen (eval mode) while training.
+    """
+    import onnx
+    from onnx import numpy_helper
+
+    graph = onnx.load(path).graph
+    weights = {i.name: numpy_helper.to_array(i) for i in graph.initializer}
+    nodes = [n for n in graph.node if n.op_type == "Conv"]
+    order: list[torch.nn.Conv2d] = []
+    hooks = [
+        m.register_forward_hook(lambda mod, _i, _o: order.append(mod))
+        for m in model.modules()
+        if isinstance(m, torch.nn.Conv2d)
+    ]
+    model.eval()
+    with torch.no_grad():
+        model(torch.zeros(1, 3, model.spec.input_size, model.spec.input_size))
+    for h in hooks:
+        h.remove()
+    if len(order) != len(nodes):
+        raise ValueError(
+            f"{path} does not match this architecture ({len(nodes)} vs {len(order)} convolutions)"
+        )
+    norm_after = {}
+    for seq in model.modules():
+        if isinstance(seq, torch.nn.Sequential):
+            mods = list(seq)
+            for a, b in zip(mods, mods[1:], strict=False):
+                if isinstance(a, torch.nn.Conv2d) and isinstance(b, torch.nn.BatchNorm2d):
+                    norm_after[a] = b
+    with torch.no_grad():
+        for conv, node in zip(order, nodes, strict=True):
+            conv.weight.copy_(torch.tensor(weights[node.input[1]]))
+            bias = torch.tensor(weights[node.input[2]])
+            if conv.bias is not None:
+                conv.bias.copy_(bias)
+            else:
+                bn = norm_after[conv]
+                bn.weight.fill_(1.0)
+                bn.bias.copy_(bias)
+                bn.running_mean.zero_()
+                bn.running_var.fill_(1.0 - bn.eps)
+
+
+def train(args: argparse.Namespace) -> dict[str, object]:
+    torch.manual_seed(args.seed)
+    torch.set_num_threads(args.threads)
+    spec = AnchorSpec()
+    anchors = make_anchors(spec)
+    t0 = time.monotonic()
+    data = build_dataset(args.seed, args.samples, spec.input_size, Path(args.cache_dir))
+    render_s = time.monotonic() - t0
+    ds = RenderedFrames(data, anchors, args.seed)
+    model = SSDLite(width=args.width, spec=spec)
+    frozen_norms = bool(args.init) and args.init.endswith(".onnx")
+    if frozen_norms:  # continue from an exported model (more time on a busy machine)
+        load_onnx_weights(model, args.init)
+    elif args.init:  # or from a checkpoint of an earlier run
+        model.load_state_dict(torch.load(args.init, map_location="cpu"))
+    model = model.to(memory_format=torch.channels_last)
+    opt = torch.optim.AdamW(model.parameters(), lr=args.lr, weight_decay=args.weight_decay)
+    steps_per_epoch = math.ceil(len(ds) / args.batch)
+    total = steps_per_epoch * args.epochs
+    warmup = min(100, total // 10)
+
+    budget_s = args.max_minutes * 60.0 if args.max_minutes else None
+
+    def progress(step: int) -> float:
+        """Fraction of the run done: by steps, or by time under a time budget (a shared, loaded CPU)."""
+        frac = step / total
+        if budget_s is not None:
+            frac = max(frac, (time.monotonic() - t1) / budget_s)
+        return min(frac, 1.0)
+
+    def lr_at(step: int) -> float:
+        frac = progress(step)
+        if frac < 0.03:
+            return args.lr * max(frac / 0.03, 1.0 / max(1, warmup))
+        return args.lr * 0.5 * (1 + math.cos(math.pi * (frac - 0.03) / 0.97))
+
+    step = 0
+    history = []
+    t1 = time.monotonic()
+    with Progress(total, "train") as bar:
+        for epoch in range(args.epochs):
+            if progress(step) >= 1.0:
+                break
+            ds.epoch = epoch
+            loader = torch.utils.data.DataLoader(
+                ds,
+                batch_size=args.batch,
+                shuffle=True,
+                generator=torch.Generator().manual_seed(args.seed * 1000 + epoch),
+            )
+            model.train()
+            if frozen_norms:
+                for m in model.modules():
+                    if isinstance(m, torch.nn.BatchNorm2d):
+                        m.eval()
+            for x, labels, targets in loader:
+                for g in opt.param_groups:
+                    g["lr"] = lr_at(step)
+                # bfloat16 on the CPU's matrix units (AMX) is ~3x faster than float32 here; weights stay float32.
+                with torch.autocast("cpu", dtype=torch.bfloat16, enabled=args.bf16):
+                    scores, deltas = model(x.contiguous(memory_format=torch.channels_last))
+                scores, deltas = scores.float(), deltas.float()
+                pos = labels == 1
+                npos = max(1.0, float(pos.sum()))
+                cls = focal_loss(scores, labels) / npos
+                reg = F.smooth_l1_loss(deltas[pos], targets[pos], reduction="sum", beta=0.5) / npos
+                loss = cls + reg
+                opt.zero_grad(set_to_none=True)
+                loss.backward()
+                torch.nn.utils.clip_grad_norm_(model.parameters(), 10.0)
+                opt.step()
+                step += 1
+                history.append((cls.item(), reg.item()))
+                recent = np.mean(history[-50:], axis=0)
+                bar.update(1, epoch=epoch + 1, cls=recent[0], reg=recent[1])
+                if progress(step) >= 1.0:
+                    break
+    train_s = time.monotonic() - t1
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    model = model.to(memory_format=torch.contiguous_format).eval()
+    checkpoint = Path(args.cache_dir) / f"{out.stem}-seed{args.seed}.pt"
+    torch.save(model.state_dict(), checkpoint)
+    torch.onnx.export(
+        model,
+        (torch.zeros(1, 3, spec.input_size, spec.input_size),),
+        str(out),
+        input_names=["image"],
+        output_names=["scores", "deltas"],
+        opset_version=17,
+        dynamo=False,
+    )
+    meta = {
+        "input_size": spec.input_size,
+        "input": "BGR, uint8 / 255, NCHW, the whole frame squashed to a square (cv2.INTER_AREA)",
+        "anchors": {
+            "feature_sizes": list(spec.feature_sizes),
+            "scales": list(spec.scales),
+            "aspect_ratios": list(spec.aspect_ratios),
+        },
+        "width_multiplier": args.width,
+        "seed": args.seed,
+        "init": args.init,
+        "samples": args.samples,
+        "epochs": args.epochs,
+        "max_minutes": args.max_minutes,
+        "steps_done": step,
+        "images_seen": step * args.batch,
+        "batch": args.batch,
+        "bf16": args.bf16,
+        "lr": args.lr,
+        "render_minutes": round(render_s / 60, 1),
+        "train_minutes": round(train_s / 60, 1),
+        "final_loss": {
+            "cls": round(float(np.mean(history[-100:], axis=0)[0]), 4),
+            "reg": round(float(np.mean(history[-100:], axis=0)[1]), 4),
+        },
+        "torch": torch.__version__,
+    }
+    out.with_suffix(".json").write_text(json.dumps(meta, indent=2) + "\n")
+    return meta
+
+
+def main(argv: list[str] | None = None) -> None:
+    p = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--samples", type=int, default=16000, help="rendered training frames")
+    p.add_argument("--epochs", type=int, default=9)
+    p.add_argument("--batch", type=int, default=32)
+    p.add_argument("--lr", type=float, default=3e-3)
+    p.add_argument("--weight-decay", type=float, default=1e-4)
+    p.add_argument("--width", type=float, default=0.5, help="MobileNetV2 width multiplier")
+    p.add_argument("--threads", type=int, default=2, help="torch threads")
+    p.add_argument(
+        "--max-minutes", type=float, help="stop after this long, the schedule following the clock"
+    )
+    p.add_argument(
+        "--init", help="start from this checkpoint (.pt, saved next to the data cache by a run)"
+    )
+    p.add_argument("--no-bf16", dest="bf16", action="store_false", help="train in float32 (slower)")
+    p.add_argument("--cache-dir", default=str(CACHE_DIR))
+    p.add_argument("--out", default=str(DEFAULT_MODEL))
+    args = p.parse_args(argv)
+    for name in ("samples", "epochs", "batch", "threads"):
+        if getattr(args, name) < 1:
+            p.error(f"--{name.replace('_', '-')} must be at least 1")
+    meta = train(args)
+    print(json.dumps(meta))
+
+
+if __name__ == "__main__":
+    main()

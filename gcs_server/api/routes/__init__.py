@@ -1,0 +1,33 @@
+"""One router per resource; ``api_router`` mounts them all under /api."""
+
+from __future__ import annotations
+
+from fastapi import APIRouter
+
+from . import (
+    audit,
+    auth,
+    config,
+    deliveries,
+    health,
+    parcels,
+    route_files,
+    snapshots,
+    users,
+    vehicles,
+)
+
+api_router = APIRouter(prefix="/api")
+for module in (
+    health,
+    config,
+    auth,
+    users,
+    vehicles,
+    parcels,
+    deliveries,
+    route_files,
+    audit,
+    snapshots,
+):
+    api_router.include_router(module.router)

@@ -1,0 +1,27 @@
+"""SQLAlchemy tables of the GCS. Import from here so every table is registered on ``Base.metadata``."""
+
+from .audit import AuditEntry
+from .base import Base, UtcDateTime, utc_now
+from .delivery import Delivery, DeliveryPoint
+from .history import CommandRecord, DeliveryEvent, TrackPoint
+from .parcel import Parcel
+from .snapshot import CameraSnapshot
+from .user import AuthSession, User
+from .vehicle import Vehicle
+
+__all__ = [
+    "AuditEntry",
+    "AuthSession",
+    "Base",
+    "CameraSnapshot",
+    "CommandRecord",
+    "Delivery",
+    "DeliveryEvent",
+    "DeliveryPoint",
+    "Parcel",
+    "TrackPoint",
+    "User",
+    "UtcDateTime",
+    "Vehicle",
+    "utc_now",
+]

@@ -1,0 +1,56 @@
+/** Every REST path the UI calls, in one place (gcs_server/api/routes). */
+
+import type { Api, Query } from "./client";
+import type {
+  Command,
+  Delivery,
+  DeliveryDetail,
+  LoginOut,
+  PageDeliverySummary,
+  PageParcelOut,
+  PageVehicleOut,
+  Parcel,
+  RouteCheckOut,
+  SnapshotRequested,
+  StartOut,
+  UiConfig,
+  User,
+} from "./types";
+import type { DeliveryCreate } from "../generated/contracts";
+import type { CommandAction } from "../lib/commands";
+
+export const endpoints = {
+  login: (api: Api, username: string, password: string) =>
+    api.post<LoginOut>("/api/auth/login", { username, password }),
+  logout: (api: Api) => api.post<void>("/api/auth/logout"),
+  me: (api: Api) => api.get<User>("/api/auth/me"),
+  config: (api: Api) => api.get<UiConfig>("/api/config"),
+
+  parcels: (api: Api, query: Query) => api.get<PageParcelOut>("/api/parcels", query),
+  createParcel: (api: Api, body: Record<string, unknown>) => api.post<Parcel>("/api/parcels", body),
+  cancelParcel: (api: Api, id: number) => api.post<Parcel>(`/api/parcels/${id}/cancel`),
+
+  vehicles: (api: Api) => api.get<PageVehicleOut>("/api/vehicles", { limit: 500 }),
+
+  deliveries: (api: Api, query: Query) => api.get<PageDeliverySummary>("/api/deliveries", query),
+  delivery: (api: Api, id: number) => api.get<DeliveryDetail>(`/api/deliveries/${id}`),
+  createDelivery: (api: Api, body: DeliveryCreate) =>
+    api.post<Delivery>("/api/deliveries", body),
+  cancelDelivery: (api: Api, id: number) => api.post<Delivery>(`/api/deliveries/${id}/cancel`),
+  startDelivery: (api: Api, id: number) => api.post<StartOut>(`/api/deliveries/${id}/start`),
+  command: (api: Api, id: number, action: Exclude<CommandAction, "start">) =>
+    api.post<Command>(`/api/deliveries/${id}/commands`, { action }),
+  /** Delivery points of a QGroundControl .plan or GeoJSON file, read and shape-checked by the GCS. */
+  importRoute: (api: Api, kind: "plan" | "geojson", document: unknown) =>
+    api.post<RouteCheckOut>(`/api/routes/import/${kind}`, document),
+  requestSnapshot: (api: Api, vehicleId: number) => api.post<SnapshotRequested>(`/api/vehicles/${vehicleId}/snapshot`),
+
+  /** Download links (the browser follows them with the session cookie). */
+  exports: (id: number) => ({
+    trackCsv: `/api/deliveries/${id}/track.csv`,
+    trackGeojson: `/api/deliveries/${id}/track.geojson`,
+    routePlan: `/api/deliveries/${id}/route.plan`,
+    routeGeojson: `/api/deliveries/${id}/route.geojson`,
+    snapshot: `/api/deliveries/${id}/snapshot.jpg`,
+  }),
+};

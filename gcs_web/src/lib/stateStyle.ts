@@ -1,0 +1,33 @@
+/** Colour group of an agent state on the map and in panels (one palette everywhere). */
+
+export type StateGroup = "idle" | "flying" | "landing" | "hold" | "emergency" | "bad";
+
+const GROUP: Record<string, StateGroup> = {
+  idle: "idle",
+  ready: "idle",
+  completed: "idle",
+  takeoff: "flying",
+  enroute: "flying",
+  return_takeoff: "flying",
+  returning: "flying",
+  approach: "landing",
+  precision_landing: "landing",
+  position_landing: "landing",
+  home_landing: "landing",
+  landed: "landing",
+  releasing: "landing",
+  hold: "hold",
+  emergency_landing: "emergency",
+  return_home: "emergency",
+  aborted: "bad",
+  failed: "bad",
+};
+
+export function stateGroup(state: string | null | undefined): StateGroup {
+  return (state && GROUP[state]) || "idle";
+}
+
+/** States in which the landing estimate of the marker is worth drawing. */
+export function isLandingPhase(state: string | null | undefined): boolean {
+  return state === "approach" || state === "precision_landing" || state === "position_landing";
+}

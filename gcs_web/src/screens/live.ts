@@ -1,0 +1,157 @@
+/**
+ * Live map: every vehicle with heading, state colour and trail, each active route
+ * with its numbered points and home pad, and a panel per vehicle beside the map.
+ */
+
+import L from "leaflet";
+import type { AppContext } from "../app";
+import { endpoints } from "../api/endpoints";
+import type { Delivery } from "../api/types";
+import { h, setChildren } from "../ui/dom";
+import { createBaseMap } from "../ui/map";
+import { RouteLayer } from "../ui/routeLayer";
+import { VehicleLayer } from "../ui/vehicleLayer";
+import { VehiclePanel } from "../ui/vehiclePanel";
+import type { Screen } from "../router";
+
+export class LiveScreen implements Screen {
+  readonly el: HTMLElement;
+  private readonly mapEl = h("div", { class: "map", role: "application", "aria-label": "Live map" });
+  private readonly list = h("div", { "aria-label": "Vehicles" });
+  private readonly actions = h("div", { class: "row" });
+  private map: L.Map | null = null;
+  private vehicles: VehicleLayer | null = null;
+  private readonly panels = new Map<number, VehiclePanel>();
+  private readonly routes = new Map<number, RouteLayer>();
+  private readonly deliveries = new Map<number, Delivery | null>();
+  private fitted = false;
+  private readonly unsubscribe: (() => void)[] = [];
+
+  constructor(private readonly ctx: AppContext) {
+    this.el = h(
+      "div",
+      { class: "split" },
+      this.mapEl,
+      h("aside", { class: "side", "aria-label": "Vehicle panel" }, h("h2", {}, "Vehicles"), this.actions, this.list),
+    );
+  }
+
+  mounted(): void {
+    const home = this.ctx.vehicles.all()[0]?.home;
+    this.map = createBaseMap(this.mapEl, this.ctx.config, home ? [home.lat, home.lon] : undefined);
+    this.vehicles = new VehicleLayer(this.map, this.ctx.store, (id) => this.ctx.vehicles.name(id), (id) => this.select(id));
+    this.syncPanels();
+    this.vehicles.updateAll();
+    this.refresh(new Set(this.ctx.store.vehicles.keys()));
+    this.unsubscribe.push(
+      this.ctx.store.addListener({ vehicles: (ids) => this.refresh(ids) }),
+      this.ctx.vehicles.onChange(() => {
+        for (const p of this.panels.values()) p.setName(this.ctx.vehicles.name(p.vehicleId));
+        this.syncPanels();
+        this.refresh(new Set(this.panels.keys()));
+      }),
+    );
+  }
+
+  destroy(): void {
+    this.unsubscribe.forEach((u) => u());
+    this.vehicles?.destroy();
+    this.map?.remove();
+  }
+
+  private refresh(ids: ReadonlySet<number>): void {
+    this.vehicles?.update(ids);
+    for (const id of ids) {
+      const v = this.ctx.store.vehicles.get(id);
+      if (!v) continue;
+      let panel = this.panels.get(id);
+      if (!panel) {
+        this.syncPanels();
+        panel = this.panels.get(id);
+      }
+      const deliveryId = v.telemetry?.delivery_id ?? v.presence?.delivery_id ?? null;
+      const delivery = deliveryId ? this.delivery(deliveryId) : null;
+      const vehicle = this.ctx.vehicles.get(id);
+      panel?.update(v, { destination: delivery?.points.at(-1) ?? null, home: vehicle?.home ?? null });
+    }
+    this.fit();
+    this.syncRoutes();
+  }
+
+  /** Frame the vehicles once: where they fly, else their home pads. */
+  private fit(): void {
+    if (this.fitted || !this.map) return;
+    const points = this.ctx.vehicles.all().map((v) => L.latLng(v.home.lat, v.home.lon));
+    const flying = this.vehicles?.bounds();
+    if (flying) points.push(flying.getNorthEast(), flying.getSouthWest());
+    if (!points.length) return;
+    this.map.fitBounds(L.latLngBounds(points), { maxZoom: 18, padding: [80, 80] });
+    this.fitted = true;
+  }
+
+  /** The delivery's route, fetched once; null while loading or when it cannot be read. */
+  private delivery(id: number): Delivery | null {
+    if (!this.deliveries.has(id)) {
+      this.deliveries.set(id, null);
+      endpoints
+        .delivery(this.ctx.api, id)
+        .then((d) => {
+          this.deliveries.set(id, d);
+          this.syncRoutes();
+        })
+        .catch(() => this.deliveries.delete(id));
+    }
+    return this.deliveries.get(id) ?? null;
+  }
+
+  private syncRoutes(): void {
+    if (!this.map) return;
+    const active = new Set<number>();
+    for (const v of this.ctx.store.vehicles.values()) {
+      const id = v.telemetry?.delivery_id ?? v.presence?.delivery_id;
+      if (id) active.add(id);
+    }
+    for (const [id, layer] of this.routes) {
+      if (!active.has(id)) {
+        layer.destroy();
+        this.routes.delete(id);
+      }
+    }
+    for (const id of active) {
+      const d = this.deliveries.get(id);
+      if (!d || this.routes.has(id)) continue;
+      const layer = new RouteLayer(this.map);
+      layer.show(d.points, this.ctx.vehicles.get(d.vehicle_id)?.home ?? null, `${d.vehicle_name} · `);
+      this.routes.set(id, layer);
+    }
+  }
+
+  private syncPanels(): void {
+    const ids = new Set<number>([...this.ctx.vehicles.all().map((v) => v.id), ...this.ctx.store.vehicles.keys()]);
+    let changed = false;
+    for (const id of ids) {
+      if (this.panels.has(id)) continue;
+      this.panels.set(id, new VehiclePanel(id, this.ctx.vehicles.name(id), this.ctx.store, (vid) => this.select(vid)));
+      changed = true;
+    }
+    if (!changed && this.list.childElementCount) return;
+    const sorted = [...this.panels.values()].sort((a, b) =>
+      this.ctx.vehicles.name(a.vehicleId).localeCompare(this.ctx.vehicles.name(b.vehicleId)),
+    );
+    setChildren(this.list, ...(sorted.length ? sorted.map((p) => p.el) : [h("p", { class: "muted" }, "No vehicles registered.")]));
+  }
+
+  private select(id: number): void {
+    for (const p of this.panels.values()) p.setSelected(p.vehicleId === id);
+    const pos = this.vehicles?.position(id);
+    if (pos) this.map?.panTo(pos);
+    const v = this.ctx.store.vehicles.get(id);
+    const deliveryId = v?.telemetry?.delivery_id ?? v?.presence?.delivery_id ?? null;
+    setChildren(
+      this.actions,
+      deliveryId
+        ? h("a", { class: "btn primary", href: `#/deliveries/${deliveryId}` }, `Open delivery #${deliveryId} (${this.ctx.vehicles.name(id)})`)
+        : h("span", { class: "muted" }, `${this.ctx.vehicles.name(id)} has no active delivery`),
+    );
+  }
+}

@@ -1,0 +1,147 @@
+import { describe, expect, it } from "vitest";
+import type { LiveFrame, LivePresence, Telemetry } from "../src/generated/contracts";
+import { LiveStore } from "../src/live/store";
+
+function harness() {
+  let clock = 0;
+  const frames: (() => void)[] = [];
+  const painted: (() => void)[] = [];
+  const store = new LiveStore({
+    staleMs: 3000,
+    trailLength: 3,
+    now: () => clock,
+    beforePaint: (cb) => frames.push(cb),
+    afterPaint: (cb) => painted.push(cb),
+  });
+  const seen: number[][] = [];
+  let alarmsChanged = 0;
+  store.addListener({ vehicles: (ids) => seen.push([...ids]), alarms: () => (alarmsChanged += 1) });
+  return {
+    store,
+    seen,
+    alarms: () => alarmsChanged,
+    tick: (ms: number) => (clock += ms),
+    frame: () => frames.splice(0).forEach((f) => f()),
+    paint: () => painted.splice(0).forEach((f) => f()),
+    at: () => clock,
+  };
+}
+
+function telemetry(seq: number, lat: number, extra: Partial<Telemetry> = {}): Telemetry {
+  return { type: "telemetry", seq, state: "enroute", lat_deg: lat, lon_deg: 8.5, autopilot_connected: true, outbox_pending: 0, ...extra };
+}
+
+function tm(vehicle: number, t: Telemetry): LiveFrame[number] {
+  return { type: "telemetry", vehicle_id: vehicle, received_at: "2025-01-01T00:00:00Z", telemetry: t };
+}
+
+function presence(vehicle: number, connected: boolean): LivePresence {
+  return {
+    type: "presence",
+    vehicle_id: vehicle,
+    status: connected ? "online" : "offline",
+    link: { connected, window_s: 10 },
+  };
+}
+
+describe("live store", () => {
+  it("coalesces a burst into one frame per animation frame and measures the latency to paint", () => {
+    const h = harness();
+    h.store.ingest([tm(1, telemetry(1, 47.1)), tm(2, telemetry(1, 47.2))], h.at());
+    h.tick(5);
+    h.store.ingest([tm(1, telemetry(2, 47.3))], h.at());
+    expect(h.seen).toHaveLength(0);
+    h.tick(5);
+    h.frame();
+    expect(h.seen).toEqual([[1, 2]]);
+    expect(h.store.vehicles.get(1)?.telemetry?.seq).toBe(2);
+    h.tick(2);
+    h.paint();
+    // The earliest unshown message of each vehicle counts: 12 ms for both.
+    expect(h.store.renderLatency.values()).toEqual([12, 12]);
+    // The frame itself: from its callbacks at 10 ms to after its paint at 12 ms.
+    expect(h.store.frameWork.values()).toEqual([2]);
+  });
+
+  it("keeps a bounded trail without repeating a still vehicle", () => {
+    const h = harness();
+    for (const [seq, lat] of [[1, 1], [2, 1], [3, 2], [4, 3], [5, 4]]) h.store.ingest([tm(7, telemetry(seq, lat))], 0);
+    expect(h.store.vehicles.get(7)?.trail).toEqual([[2, 8.5], [3, 8.5], [4, 8.5]]);
+  });
+
+  it("the initial state draws at once but does not count as latency", () => {
+    const h = harness();
+    h.store.ingest(
+      [{ type: "state", server_time: "2025-01-01T00:00:00Z", vehicles: [presence(3, true)], telemetry: [tm(3, telemetry(1, 47)) as never] }],
+      0,
+    );
+    h.frame();
+    h.paint();
+    expect(h.seen).toEqual([[3]]);
+    expect(h.store.renderLatency.count).toBe(0);
+  });
+
+  it("greys a vehicle whose telemetry stopped", () => {
+    const h = harness();
+    h.store.ingest([tm(1, telemetry(1, 47))], h.at());
+    h.frame();
+    const v = h.store.vehicles.get(1)!;
+    expect(h.store.isStale(v)).toBe(false);
+    h.tick(3500);
+    h.store.checkStale();
+    h.frame();
+    expect(h.store.isStale(v)).toBe(true);
+    expect(h.seen.at(-1)).toEqual([1]);
+  });
+
+  it("a lost GCS link raises an alarm that outlives the restore until acknowledged", () => {
+    const h = harness();
+    h.store.ingest([presence(1, false)], 0);
+    expect(h.store.alarms.list()).toHaveLength(0); // offline since before we looked: no alarm
+    h.store.ingest([presence(1, true)], 0);
+    h.store.ingest([presence(1, false)], 0);
+    const [alarm] = h.store.alarms.list();
+    expect(alarm).toMatchObject({ kind: "gcs_link", vehicleId: 1, restoredAt: null });
+    h.store.ingest([presence(1, false)], 0); // repeated presence: still one alarm
+    h.store.ingest([presence(1, true)], 0);
+    expect(h.store.alarms.list()).toHaveLength(1);
+    expect(h.store.alarms.list()[0].restoredAt).not.toBeNull();
+    h.store.acknowledge(alarm.key);
+    expect(h.store.alarms.list()).toHaveLength(0);
+    expect(h.alarms()).toBe(3); // raised, restored, acknowledged
+  });
+
+  it("an acknowledged alarm is not raised again until the link comes back and drops again", () => {
+    const h = harness();
+    h.store.ingest([presence(1, true), presence(1, false)], 0);
+    h.store.acknowledge(h.store.alarms.list()[0].key);
+    h.store.ingest([presence(1, false)], 0);
+    expect(h.store.alarms.list()).toHaveLength(0);
+    h.store.ingest([presence(1, true), presence(1, false)], 0);
+    expect(h.store.alarms.list()).toHaveLength(1);
+  });
+
+  it("an autopilot link that is down at first sight raises an alarm", () => {
+    const h = harness();
+    h.store.ingest([tm(4, telemetry(1, 47, { autopilot_connected: false }))], 0);
+    expect(h.store.alarms.list()).toMatchObject([{ kind: "autopilot_link", vehicleId: 4 }]);
+  });
+
+  it("an offline vehicle's last telemetry raises no autopilot alarm", () => {
+    const h = harness();
+    h.store.ingest(
+      [{ type: "state", server_time: "2025-01-01T00:00:00Z", vehicles: [presence(5, false)], telemetry: [tm(5, telemetry(1, 47, { autopilot_connected: false })) as never] }],
+      0,
+    );
+    expect(h.store.alarms.list()).toEqual([]);
+  });
+
+  it("losing the live stream itself is an alarm too", () => {
+    const h = harness();
+    h.store.setLinkState("open");
+    h.store.setLinkState("closed");
+    expect(h.store.alarms.list()).toMatchObject([{ kind: "live_stream", vehicleId: null }]);
+    h.store.setLinkState("open");
+    expect(h.store.alarms.list()[0].restoredAt).not.toBeNull();
+  });
+});

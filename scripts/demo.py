@@ -1,0 +1,298 @@
+"""``make demo``: run Skydrop locally on a SQLite file in ./data.
+
+Idempotent: re-running keeps the database and the admin account. The admin's
+password is generated and printed once when the account is created; set
+SKYDROP_ADMIN_PASSWORD to choose it (a re-run with it set resets the password).
+Each step is a small function so later steps (simulator, agent, an example
+delivery) slot in before ``wait``.
+
+After the GCS: one simulated drone (``skydrop-sim``, PX4 SITL's ports: API
+link 14580 → 14540; its camera's MJPEG stream on a free loopback port) and
+its agent (``skydrop-agent``, state in data/agent, landing by vision on that
+camera), the vehicle ``sim-1`` registered at the simulated world's home
+pad, and — unless one is already waiting — a registered parcel with a
+planned delivery whose route ends on the rooftop H marker of
+``drone_agent/sim/worlds/default.toml``: open the UI and press *start*.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import os
+import secrets
+import signal
+import socket
+import subprocess
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+import httpx
+
+from drone_agent.sim.world import DEFAULT_WORLD_PATH, World
+from gcs_server import migrate
+from gcs_server.config import Settings
+from gcs_server.db import create_engine_for, session_factory
+from gcs_server.schemas.parcels import ParcelCreate
+from gcs_server.schemas.users import UserCreate
+from gcs_server.schemas.vehicles import VehicleCreate
+from gcs_server.security import PasswordHasher
+from gcs_server.services import deliveries, parcels, users, vehicles
+from gcs_server.services.audit import SYSTEM
+from gcs_server.services.deliveries import DeliveryFilter
+from skydrop_contracts.enums import DeliveryStatus, Role
+from skydrop_contracts.geo import GeoPoint, LocalProjection
+from skydrop_contracts.link import AGENT_LINK_PATH
+
+ADMIN = "admin"
+GCS_COMMAND = Path(sys.executable).with_name("skydrop-gcs")
+SIM_COMMAND = Path(sys.executable).with_name("skydrop-sim")
+AGENT_COMMAND = Path(sys.executable).with_name("skydrop-agent")
+DEMO_VEHICLE = "sim-1"
+AGENT_PORT = 14540  # where the simulator's API link sends, as PX4 SITL instance 0
+CAMERA_FPS = 15  # the agent detects the newest frame only; more frames would only cost CPU
+
+
+def example_route(
+    world_path: Path = DEFAULT_WORLD_PATH, cruise_alt_m: float = 30.0
+) -> list[GeoPoint]:
+    """Home pad → a waypoint at cruise height beside the straight line → the roof marker (dp_n on the H)."""
+    world = World.load(world_path)
+    home = world.origin
+    marker = world.marker_geo("destination")
+    proj = LocalProjection.at(home)
+    north, east = proj.project(marker.lat, marker.lon)
+    lat, lon = proj.reproject(north * 0.5, east * 0.5 - 20.0)
+    return [home, GeoPoint(lat=lat, lon=lon, alt_amsl=home.alt_amsl + cruise_alt_m), marker]
+
+
+def say(message: str) -> None:
+    print(f"[demo] {message}", flush=True)
+
+
+def prepare_data(settings: Settings) -> None:
+    settings.data_dir.mkdir(parents=True, exist_ok=True)
+    say(f"data folder: {settings.data_dir.resolve()}  database: {settings.database_url}")
+
+
+def upgrade_database(settings: Settings) -> None:
+    migrate.upgrade(settings.database_url)
+    say(f"database schema at revision {migrate.head_revision()}")
+
+
+async def _ensure_admin(settings: Settings) -> str | None:
+    """Create the admin (or reset its password to SKYDROP_ADMIN_PASSWORD); the new password, if any."""
+    engine = create_engine_for(settings.database_url)
+    passwords = PasswordHasher(settings)
+    try:
+        async with session_factory(engine)() as session:
+            existing = await users.find_by_username(session, ADMIN)
+            if existing is None:
+                password = settings.admin_password or secrets.token_urlsafe(12)
+                await users.create_user(
+                    session,
+                    passwords,
+                    SYSTEM,
+                    UserCreate(username=ADMIN, password=password, role=Role.ADMIN),
+                )
+                return password
+            if settings.admin_password and not passwords.verify(
+                existing.password_hash, settings.admin_password
+            ):
+                await users.set_password(
+                    session, passwords, SYSTEM, existing, settings.admin_password
+                )
+                return settings.admin_password
+            return None
+    finally:
+        await engine.dispose()
+
+
+def ensure_admin(settings: Settings) -> None:
+    password = asyncio.run(_ensure_admin(settings))
+    if password is None:
+        say(f"admin account {ADMIN!r} exists; its password was printed when it was made "
+            "(set SKYDROP_ADMIN_PASSWORD and re-run to reset it)")  # fmt: skip
+    elif settings.admin_password:
+        say(f"admin account {ADMIN!r} has the password from SKYDROP_ADMIN_PASSWORD")
+    else:
+        say(f"admin account created: user {ADMIN!r}, password {password}  (shown only now)")
+
+
+def port_is_free(host: str, port: int) -> bool:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as sock:
+        return sock.connect_ex((host if host != "0.0.0.0" else "127.0.0.1", port)) != 0
+
+
+def start_gcs(settings: Settings) -> subprocess.Popen[bytes]:
+    if not port_is_free(settings.host, settings.port):
+        raise SystemExit(
+            f"[demo] port {settings.port} is in use; choose another with SKYDROP_PORT=…"
+        )
+    return subprocess.Popen(
+        [str(GCS_COMMAND), "serve", "--host", settings.host, "--port", str(settings.port)]
+    )
+
+
+def gcs_url(settings: Settings) -> str:
+    host = "127.0.0.1" if settings.host in ("0.0.0.0", "") else settings.host
+    return f"http://{host}:{settings.port}"
+
+
+def wait_healthy(url: str, process: subprocess.Popen[bytes], timeout_s: float = 60.0) -> None:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if process.poll() is not None:
+            raise SystemExit(f"[demo] the GCS exited with code {process.returncode}")
+        try:
+            if httpx.get(f"{url}/api/health", timeout=1.0).status_code == 200:
+                return
+        except httpx.TransportError:
+            pass
+        time.sleep(0.2)
+    raise SystemExit(f"[demo] the GCS did not answer at {url} within {timeout_s:.0f} s")
+
+
+async def _seed(settings: Settings) -> tuple[str, int | None]:
+    """The demo vehicle (a fresh agent token each run: tokens are stored hashed) and a ready delivery."""
+    engine = create_engine_for(settings.database_url)
+    try:
+        async with session_factory(engine)() as session:
+            known, _ = await vehicles.list_vehicles(session, 1000, 0)
+            vehicle = next((v for v in known if v.name == DEMO_VEHICLE), None)
+            if vehicle is None:
+                home = World.load(DEFAULT_WORLD_PATH).origin
+                vehicle, token = await vehicles.register_vehicle(
+                    session,
+                    settings,
+                    SYSTEM,
+                    VehicleCreate(
+                        name=DEMO_VEHICLE, description="simulated (make demo)", home=home
+                    ),
+                )
+            else:
+                vehicle, token = await vehicles.rotate_token(session, SYSTEM, vehicle.id)
+            vehicle_id = vehicle.id
+            waiting, _ = await deliveries.list_deliveries(
+                session,
+                DeliveryFilter(status=[DeliveryStatus.PLANNED], vehicle_id=vehicle_id),
+                1,
+                0,
+            )
+            if waiting:
+                return token, None
+            parcel = await parcels.create_parcel(
+                session,
+                settings,
+                SYSTEM,
+                ParcelCreate(
+                    description="demo parcel",
+                    weight_kg=2.0,
+                    recipient_name="Hand-over facility",
+                    recipient_phone="+82 42 000 0000",
+                    recipient_address="Roof pad, hand-over facility",
+                ),
+            )
+            delivery = await deliveries.create_delivery(
+                session,
+                settings,
+                SYSTEM,
+                parcel_id=parcel.id,
+                vehicle_id=vehicle_id,
+                points=example_route(),
+            )
+            return token, delivery.id
+    finally:
+        await engine.dispose()
+
+
+def udp_port_is_free(port: int) -> bool:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
+        try:
+            sock.bind(("0.0.0.0", port))
+        except OSError:
+            return False
+    return True
+
+
+def free_tcp_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as sock:
+        sock.bind(("127.0.0.1", 0))
+        return int(sock.getsockname()[1])
+
+
+def start_drone(settings: Settings, token: str, url: str) -> list[subprocess.Popen[bytes]]:
+    """The simulated vehicle and its agent, wired as on one vehicle (PX4 SITL's ports)."""
+    if not udp_port_is_free(AGENT_PORT):
+        raise SystemExit(
+            f"[demo] UDP port {AGENT_PORT} is in use (a PX4 SITL or another simulator?); stop it first"
+        )
+    camera_port = free_tcp_port()
+    sim = subprocess.Popen(
+        [str(SIM_COMMAND), "--no-gcs-link", "--camera-port", str(camera_port),
+         "--camera-fps", str(CAMERA_FPS)]
+    )  # fmt: skip
+    ws_url = url.replace("http://", "ws://", 1) + AGENT_LINK_PATH
+    agent = subprocess.Popen(
+        [str(AGENT_COMMAND), "--autopilot", f"udpin://0.0.0.0:{AGENT_PORT}", "--gcs-url", ws_url,
+         "--state-dir", str(settings.data_dir / "agent"),
+         "--camera", f"http://127.0.0.1:{camera_port}/stream.mjpg"],
+        env={**os.environ, "SKYDROP_AGENT_TOKEN": token},
+    )  # fmt: skip
+    return [sim, agent]
+
+
+def _interrupt(_signum: int, _frame: object) -> None:
+    raise KeyboardInterrupt
+
+
+def run_until_exit(processes: Sequence[subprocess.Popen[bytes]]) -> None:
+    while all(p.poll() is None for p in processes):
+        time.sleep(0.5)
+
+
+def stop(processes: Sequence[subprocess.Popen[bytes]]) -> None:
+    for process in reversed(processes):
+        if process.poll() is None:
+            process.terminate()
+    for process in processes:
+        try:
+            process.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            process.kill()
+
+
+def main() -> int:
+    signal.signal(signal.SIGTERM, _interrupt)
+    settings = Settings()
+    processes: list[subprocess.Popen[bytes]] = []
+    try:
+        prepare_data(settings)
+        upgrade_database(settings)
+        ensure_admin(settings)
+        processes.append(gcs := start_gcs(settings))
+        url = gcs_url(settings)
+        wait_healthy(url, gcs)
+        token, delivery_id = asyncio.run(_seed(settings))
+        processes.extend(start_drone(settings, token, url))
+        say(
+            f"simulated drone {DEMO_VEHICLE!r} and its agent started (agent state: {settings.data_dir / 'agent'})"
+        )
+        if delivery_id is not None:
+            say(
+                f"example delivery {delivery_id} is planned: home pad → roof marker; press start at {url}/#/deliveries/{delivery_id}"
+            )
+        else:
+            say("a planned delivery is already waiting for sim-1: press start in the UI")
+        say(f"Skydrop GCS is running: {url}  (API docs: {url}/docs)  — Ctrl-C stops it")
+        run_until_exit(processes)
+    except KeyboardInterrupt:
+        say("stopping")
+    finally:
+        stop(processes)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

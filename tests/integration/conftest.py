@@ -1,0 +1,181 @@
+"""End-to-end fixtures: real ``skydrop-gcs``, ``skydrop-sim`` and ``skydrop-agent`` processes.
+
+The simulator runs ``SKYDROP_E2E_SPEED`` times faster than real time (5 by
+default) so a delivery takes about half a minute. Every agent has the
+simulator's camera and lands by vision with the product's default landing
+settings (the parcel is dropped within 0.5 m of the marker). ``SKYDROP_E2E_AUTOPILOT``
+points the full-delivery test at an external autopilot instead (see
+README.md, "Agent"): ``SKYDROP_E2E_AUTOPILOT_HOME=lat,lon,alt_amsl`` is then
+its home (default: PX4 SIH's own, 47.397742,8.545594,489.4).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import math
+import os
+from collections.abc import AsyncIterator, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import httpx
+import pytest
+
+from drone_agent.sim.world import DEFAULT_WORLD_PATH
+from skydrop_contracts.geo import GeoPoint, LocalProjection
+from tests.support.system import Agent, Autopilot, Gcs, System, Vehicle
+from tests.support.tcp_proxy import TcpProxy
+
+SPEED = float(os.environ.get("SKYDROP_E2E_SPEED", "5"))
+EXTERNAL = os.environ.get("SKYDROP_E2E_AUTOPILOT")
+#: Wall-clock budget of one delivery at the default speed (generous: 2 shared cores).
+FLIGHT_TIMEOUT_S = 420.0 if EXTERNAL else 150.0
+
+pytestmark = [pytest.mark.e2e, pytest.mark.slow]
+
+
+@dataclass
+class Drone:
+    vehicle: Vehicle
+    autopilot: Autopilot
+    agent: Agent
+
+    @property
+    def processes(self) -> list[Any]:
+        return [p for p in (self.autopilot.process, self.agent.process) if p is not None]
+
+
+@pytest.fixture
+async def system(tmp_path: Path) -> AsyncIterator[System]:
+    async with System(tmp_path, speed=SPEED) as s:
+        yield s
+
+
+@pytest.fixture
+async def gcs(system: System) -> Gcs:
+    return await system.start_gcs()
+
+
+async def launch(
+    system: System,
+    gcs: Gcs,
+    name: str,
+    *,
+    proxy: TcpProxy | None = None,
+    home: GeoPoint | None = None,
+    sim_args: Sequence[str] = (),
+    external_ok: bool = False,
+    world: Path | None = None,
+    **agent_settings: str,
+) -> Drone:
+    """A registered vehicle, its autopilot (sim, or the external one) and its agent, online.
+
+    ``world``: what an external autopilot's camera sees (see ``external_world``).
+    """
+    if external_ok and EXTERNAL:
+        home = external_home()
+        autopilot = await system.start_autopilot(world=world or DEFAULT_WORLD_PATH)
+    else:
+        args = list(sim_args)
+        if home is not None:
+            args += ["--home", f"{home.lat},{home.lon}"]
+        autopilot = await system.start_sim(name, extra=args)
+    vehicle = await gcs.add_vehicle(name, home)
+    link_url = (
+        gcs.agent_link_url if proxy is None else f"ws://127.0.0.1:{proxy.port}/api/agent/link"
+    )
+    agent = await system.start_agent(vehicle, autopilot, link_url, **agent_settings)
+    await gcs.wait_vehicle_online(vehicle.id)
+    return Drone(vehicle, autopilot, agent)
+
+
+def external_home() -> GeoPoint:
+    raw = os.environ.get("SKYDROP_E2E_AUTOPILOT_HOME", "47.397742,8.545594,489.4")
+    lat, lon, alt = (float(v) for v in raw.split(","))
+    return GeoPoint(lat=lat, lon=lon, alt_amsl=alt)
+
+
+def external_world(system: System, route: Sequence[GeoPoint]) -> Path | None:
+    """For an external autopilot: flat ground at its home with H pads on dp_1 and dp_n.
+
+    PX4 SIH has no camera; the agent renders this world from the pose PX4 reports
+    (``render://``), so the vision landing runs against PX4 as it does on the simulator.
+    """
+    if not EXTERNAL:
+        return None
+    home, dest = route[0], route[-1]
+    path = system.root / "external_world.toml"
+    path.write_text(
+        f"[origin]\nlat = {home.lat}\nlon = {home.lon}\nground_alt_amsl = {home.alt_amsl}\n\n"
+        f'[[markers]]\nname = "home"\nlat = {home.lat}\nlon = {home.lon}\n'
+        'heading_deg = 0.0\nsize_m = 1.5\ndesign = "h_circle"\n\n'
+        f'[[markers]]\nname = "destination"\nlat = {dest.lat}\nlon = {dest.lon}\n'
+        'heading_deg = 30.0\nsize_m = 1.5\ndesign = "h_square"\n'
+    )
+    return path
+
+
+def flat_route(home: GeoPoint) -> list[GeoPoint]:
+    """For an external autopilot without our world: out 80 m over a waypoint, land on the ground."""
+    proj = LocalProjection.at(home)
+
+    def at(n: float, e: float, up: float) -> GeoPoint:
+        lat, lon = proj.reproject(n, e)
+        return GeoPoint(lat=lat, lon=lon, alt_amsl=home.alt_amsl + up)
+
+    return [home, at(40, 20, 25), at(70, 50, 0)]
+
+
+async def truth(autopilot: Autopilot) -> dict[str, Any]:
+    """The simulator's ground truth (true position, mode, touchdowns, releases)."""
+    assert autopilot.truth_port is not None, "ground truth needs the simulator"
+    async with httpx.AsyncClient(timeout=5) as c:
+        r = await c.get(f"http://127.0.0.1:{autopilot.truth_port}/truth")
+        r.raise_for_status()
+        return r.json()  # type: ignore[no-any-return]
+
+
+def states(delivery: dict[str, Any]) -> list[str]:
+    return [e["body"]["to"] for e in delivery["events"] if e["kind"] == "state_changed"]
+
+
+def kinds(delivery: dict[str, Any]) -> list[str]:
+    return [e["kind"] for e in delivery["events"]]
+
+
+def assert_events_once_and_complete(delivery: dict[str, Any]) -> None:
+    """Every event of the delivery stored exactly once, none missing (seq has no gap)."""
+    seqs = sorted(e["seq"] for e in delivery["events"])
+    ids = [e["event_id"] for e in delivery["events"]]
+    assert len(ids) == len(set(ids)), "an event stored twice"
+    assert len(seqs) == len(set(seqs)), "a seq stored twice"
+    assert seqs == list(range(seqs[0], seqs[0] + len(seqs))), f"events missing: {seqs}"
+
+
+def horizontal(a: list[float], b: list[float]) -> float:
+    return math.hypot(a[0] - b[0], a[1] - b[1])
+
+
+async def settled_drift_m(drone: Drone, sim_seconds: float) -> float:
+    """Wait until the vehicle has braked, then the largest drift from that point over ``sim_seconds`` of sim time."""
+    while True:
+        t = await truth(drone.autopilot)
+        if math.hypot(*t["velocity_ned_m_s"][:2]) < 0.3:
+            break
+        await asyncio.sleep(0.05)
+    start, t0, drift = t["position_ned_m"], t["time_s"], 0.0
+    while t["time_s"] - t0 < sim_seconds:
+        await asyncio.sleep(0.05)
+        t = await truth(drone.autopilot)
+        assert not t["on_ground"]
+        drift = max(drift, horizontal(t["position_ned_m"], start))
+    return drift
+
+
+def story(delivery: dict[str, Any]) -> str:
+    """The delivery's last events, for assertion messages."""
+    return "\n".join(
+        f"{e['seq']} {e['kind']} [{e['agent_state']}] {e['message']}"
+        for e in delivery["events"][-25:]
+    )

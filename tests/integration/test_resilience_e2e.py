@@ -1,0 +1,154 @@
+"""Scenarios 3, 4, 5 and 7: link cut, GCS restart, agent restart, two vehicles at once."""
+
+from __future__ import annotations
+
+import asyncio
+import math
+from typing import Any
+
+from skydrop_contracts.geo import GeoPoint, LocalProjection
+from tests.support.system import Gcs, System, default_route
+from tests.support.tcp_proxy import TcpProxy
+
+from .conftest import (
+    FLIGHT_TIMEOUT_S,
+    assert_events_once_and_complete,
+    launch,
+    settled_drift_m,
+    states,
+    story,
+    truth,
+)
+
+ENDED = ("completed", "returned", "aborted", "failed")
+
+
+async def test_link_cut_for_20_s_mid_flight_loses_no_event(system: System, gcs: Gcs) -> None:
+    proxy = await TcpProxy.start("127.0.0.1", gcs.port)
+    try:
+        drone = await launch(system, gcs, "drone-1", proxy=proxy)
+        delivery = await gcs.plan_delivery(drone.vehicle.id, default_route())
+        await gcs.start(delivery["id"])
+        await gcs.wait_agent_state(delivery["id"], "enroute", 60, drone.processes)
+        proxy.cut()
+        await asyncio.sleep(20.0)
+        flown = await truth(drone.autopilot)
+        assert flown["releases"] or not flown["on_ground"], (
+            "the delivery stopped while the link was down"
+        )
+        proxy.restore()
+
+        def ended_and_resynced(d: dict[str, Any]) -> bool:
+            # The "restored" event is made on reconnect, after the backlog: wait for it too.
+            return d["status"] in ENDED and sum(e["kind"] == "gcs_link" for e in d["events"]) >= 2
+
+        done = await gcs.wait_delivery(
+            delivery["id"],
+            ended_and_resynced,
+            "the delivery to end and the link to resync",
+            FLIGHT_TIMEOUT_S,
+            drone.processes,
+        )
+    finally:
+        await proxy.close()
+    assert done["status"] == "completed", story(done)
+    assert_events_once_and_complete(done)
+    links = [e["body"] for e in done["events"] if e["kind"] == "gcs_link"]
+    assert [b["connected"] for b in links] == [False, True]
+    assert links[1]["down_s"] >= 19.0
+
+
+async def test_gcs_restart_mid_delivery_loses_nothing(system: System, gcs: Gcs) -> None:
+    drone = await launch(system, gcs, "drone-1")
+    delivery = await gcs.plan_delivery(drone.vehicle.id, default_route())
+    await gcs.start(delivery["id"])
+    await gcs.wait_agent_state(delivery["id"], "enroute", 60, drone.processes)
+    await gcs.restart(downtime_s=3.0)
+    done = await gcs.wait_delivery(
+        delivery["id"],
+        lambda d: d["status"] in ENDED,
+        "the delivery to end",
+        FLIGHT_TIMEOUT_S,
+        drone.processes,
+    )
+    assert (done["status"], done["parcel"]["status"]) == ("completed", "delivered"), story(done)
+    assert_events_once_and_complete(done)
+
+
+async def test_agent_restart_mid_flight_holds_and_reports(system: System, gcs: Gcs) -> None:
+    drone = await launch(system, gcs, "drone-1")
+    delivery = await gcs.plan_delivery(drone.vehicle.id, default_route())
+    await gcs.start(delivery["id"])
+    await gcs.wait_agent_state(delivery["id"], "enroute", 60, drone.processes)
+    await system.restart_agent(drone.agent, crash=True)
+    held = await gcs.wait_agent_state(delivery["id"], "hold", 60, drone.processes)
+    warning = [e for e in held["events"] if e["kind"] == "warning" and "restarted" in e["message"]]
+    assert warning, [e["message"] for e in held["events"]][-5:]
+    assert (await truth(drone.autopilot))["nav_state"] == "AUTO_LOITER"
+    drift = await settled_drift_m(drone, 5.0)
+    assert drift < 2.0, f"drifted {drift:.2f} m while holding after the restart"
+    await gcs.command(delivery["id"], "resume")
+    done = await gcs.wait_delivery(
+        delivery["id"],
+        lambda d: d["status"] in ENDED,
+        "the delivery to end",
+        FLIGHT_TIMEOUT_S,
+        drone.processes,
+    )
+    assert done["status"] == "completed", story(done)
+    assert_events_once_and_complete(done)
+
+
+async def test_two_vehicles_deliver_at_once_without_cross_talk(system: System, gcs: Gcs) -> None:
+    route_a = default_route()
+    home_a = route_a[0]
+    proj = LocalProjection.at(home_a)
+    lat, lon = proj.reproject(-10.0, -40.0)
+    home_b = GeoPoint(lat=lat, lon=lon, alt_amsl=home_a.alt_amsl)
+    route_b = [home_b, route_a[1], route_a[2]]
+    a, b = await asyncio.gather(
+        launch(system, gcs, "drone-a"), launch(system, gcs, "drone-b", home=home_b)
+    )
+    da = await gcs.plan_delivery(a.vehicle.id, route_a)
+    db = await gcs.plan_delivery(b.vehicle.id, route_b)
+    await gcs.start(da["id"])
+    await gcs.start(db["id"])
+    await gcs.wait_agent_state(db["id"], "enroute", 60, b.processes)
+    await gcs.command(db["id"], "hold")
+    await gcs.wait_agent_state(db["id"], "hold", 20, b.processes)
+    flying_a = await gcs.wait_delivery(
+        da["id"],
+        lambda d: (
+            d["agent_state"]
+            in ("approach", "precision_landing", "position_landing", "landed", "releasing")
+        ),
+        "A to reach the roof",
+        FLIGHT_TIMEOUT_S,
+        a.processes,
+    )
+    assert "hold" not in states(flying_a)  # B's hold never reached A
+    await gcs.command(db["id"], "resume")
+    done_a, done_b = await asyncio.gather(
+        gcs.wait_delivery(
+            da["id"], lambda d: d["status"] in ENDED, "A to end", FLIGHT_TIMEOUT_S, a.processes
+        ),
+        gcs.wait_delivery(
+            db["id"], lambda d: d["status"] in ENDED, "B to end", FLIGHT_TIMEOUT_S, b.processes
+        ),
+    )
+    assert done_a["status"] == "completed", story(done_a)
+    assert done_b["status"] == "completed", story(done_b)
+    assert [c["action"] for c in done_a["commands"]] == ["start"]
+    assert [c["action"] for c in done_b["commands"]] == ["start", "hold", "resume"]
+    assert "hold" not in states(done_a) and "hold" in states(done_b)
+    for done in (done_a, done_b):
+        assert_events_once_and_complete(done)
+    # Each track starts on its own pad: telemetry of one vehicle never lands in the other's delivery.
+    first_a, first_b = done_a["track"][0], done_b["track"][0]
+    assert math.hypot(*proj.project(first_a["lat"], first_a["lon"])) < 8.0
+    bn, be = proj.project(first_b["lat"], first_b["lon"])
+    assert math.hypot(bn + 10.0, be + 40.0) < 8.0
+    assert not any(
+        math.hypot(*proj.project(t["lat"], t["lon"])) < 3.0 and t["alt_amsl"] < home_a.alt_amsl + 1
+        for t in done_b["track"]
+    )

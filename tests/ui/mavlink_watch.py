@@ -1,0 +1,60 @@
+"""Reads the simulated drone's flight mode over MAVLink, as a second ground station
+would: HEARTBEATs on the sim's GCS link, PX4's custom mode decoded."""
+
+from __future__ import annotations
+
+import threading
+import time
+
+from pymavlink import mavutil
+
+#: PX4 (main mode, auto sub mode) → the mode names operators know.
+PX4_MODES = {
+    (4, 2): "TAKEOFF",
+    (4, 3): "HOLD",
+    (4, 4): "MISSION",
+    (4, 5): "RTL",
+    (4, 6): "LAND",
+    (4, 9): "PRECLAND",
+    (6, 0): "OFFBOARD",
+}
+
+
+def px4_mode(custom_mode: int) -> str:
+    main, sub = (custom_mode >> 16) & 0xFF, (custom_mode >> 24) & 0xFF
+    return PX4_MODES.get((main, sub if main == 4 else 0), f"{main}/{sub}")
+
+
+class ModeWatch:
+    """The latest flight mode heard from the autopilot (system 1, component 1)."""
+
+    def __init__(self, udp_port: int) -> None:
+        self._conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{udp_port}", source_system=250)
+        self.mode: str | None = None
+        self.seen: list[str] = []
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="mavlink-watch", daemon=True)
+        self._thread.start()
+
+    def _run(self) -> None:
+        while not self._stop.is_set():
+            msg = self._conn.recv_match(type="HEARTBEAT", blocking=True, timeout=0.5)
+            if msg is None or msg.get_srcSystem() != 1 or msg.get_srcComponent() != 1:
+                continue
+            self.mode = px4_mode(msg.custom_mode)
+            if not self.seen or self.seen[-1] != self.mode:
+                self.seen.append(self.mode)
+
+    def wait_for(self, mode: str, timeout_s: float) -> None:
+        deadline = time.monotonic() + timeout_s
+        while self.mode != mode:
+            if time.monotonic() > deadline:
+                raise TimeoutError(
+                    f"the autopilot did not report {mode} in {timeout_s:g} s; modes seen: {self.seen}"
+                )
+            time.sleep(0.05)
+
+    def close(self) -> None:
+        self._stop.set()
+        self._thread.join(2)
+        self._conn.close()

@@ -1,0 +1,54 @@
+"""How the browser tests drive the UI, as an operator would: log in, click the map at
+a position (found with the pointer's coordinate readout), press and hold a button."""
+
+from __future__ import annotations
+
+import re
+
+from playwright.sync_api import Page, expect
+
+from tests.ui.gcs_process import PASSWORDS
+
+
+def log_in(page: Page, role: str) -> Page:
+    page.goto("/")
+    page.get_by_label("Username").fill(role)
+    page.get_by_label("Password").fill(PASSWORDS[role])
+    page.get_by_role("button", name="Log in").click()
+    expect(page.get_by_role("status", name="Live stream")).to_have_text("live")
+    return page
+
+
+def pointer_latlon(page: Page, x: float, y: float) -> tuple[float, float]:
+    """Hover (x, y) and read the map's coordinate readout."""
+    page.mouse.move(x, y)
+    text = page.get_by_label("Pointer coordinates").inner_text().strip()
+    m = re.fullmatch(r"([\d.]+)° ([NS])\s+([\d.]+)° ([EW])", text)
+    assert m, text
+    return float(m[1]) * (1 if m[2] == "N" else -1), float(m[3]) * (1 if m[4] == "E" else -1)
+
+
+def click_map_at(page: Page, lat: float, lon: float, map_name: str = "Route map") -> None:
+    """Click the map where (lat, lon) is drawn: two readout probes give the pixel scale
+    (linear over a few hundred metres), then one click."""
+    box = page.get_by_role("application", name=re.compile(map_name)).bounding_box()
+    assert box
+    x0, y0 = box["x"] + box["width"] * 0.3, box["y"] + box["height"] * 0.3
+    x1, y1 = box["x"] + box["width"] * 0.7, box["y"] + box["height"] * 0.7
+    lat0, lon0 = pointer_latlon(page, x0, y0)
+    lat1, lon1 = pointer_latlon(page, x1, y1)
+    x = x0 + (lon - lon0) / (lon1 - lon0) * (x1 - x0)
+    y = y0 + (lat - lat0) / (lat1 - lat0) * (y1 - y0)
+    page.mouse.click(x, y)
+
+
+def hold_press(page: Page, name: str, seconds: float = 1.8) -> None:
+    """Press and hold a hold-to-confirm button for ``seconds``."""
+    button = page.get_by_role("button", name=name, exact=True)
+    expect(button).to_be_enabled(timeout=30_000)
+    box = button.bounding_box()
+    assert box
+    page.mouse.move(box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
+    page.mouse.down()
+    page.wait_for_timeout(seconds * 1000)
+    page.mouse.up()

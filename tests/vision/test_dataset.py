@@ -1,0 +1,46 @@
+"""The rendered training/evaluation frames: deterministic, labelled where the pads are, splits apart."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from drone_agent.vision.dataset import SceneSampler, resize_for_net
+from drone_agent.vision.detectors.classical import find_h
+from drone_agent.vision.fisheye import CameraCalibration
+
+
+@pytest.fixture(scope="module")
+def train() -> SceneSampler:
+    return SceneSampler(CameraCalibration.load(), seed=1, split="train", pool_size=2)
+
+
+def test_same_index_same_frame_and_labels(train: SceneSampler) -> None:
+    other = SceneSampler(CameraCalibration.load(), seed=1, split="train", pool_size=2)
+    a, b = train.sample(3), other.sample(3)
+    assert np.array_equal(a.image, b.image) and np.array_equal(a.boxes, b.boxes)
+
+
+def test_splits_share_no_texture(train: SceneSampler) -> None:
+    held_out = SceneSampler(CameraCalibration.load(), seed=1, split="eval", pool_size=2)
+    for a, b in zip(train._pools.ground, held_out._pools.ground, strict=True):
+        assert not np.array_equal(a[0], b[0])
+
+
+def test_labels_sit_on_the_rendered_pads(train: SceneSampler) -> None:
+    found = 0
+    for i in range(6):
+        s = train.sample(i, with_marker=True, height_m=5.0)
+        assert s.image.shape == (720, 900, 3)
+        assert np.all(s.boxes[:, :2] <= s.centers) and np.all(s.centers <= s.boxes[:, 2:])
+        assert np.allclose(s.heights_m, 5.0, atol=0.3) or len(s.heights_m) > 1
+        gray = s.image.mean(axis=2).astype(np.uint8)
+        blobs = find_h(gray)
+        for c in s.centers:  # where an H is found near a label, it is centred on it
+            near = [b for b in blobs if np.hypot(*(np.array(b.center_px) - c)) < 10]
+            found += bool(near)
+            assert all(np.hypot(*(np.array(b.center_px) - c)) < 4 for b in near)
+    assert found >= 3
+    empty = train.sample(99, with_marker=False)
+    assert len(empty.boxes) == 0
+    assert resize_for_net(empty.image).shape == (300, 300, 3)

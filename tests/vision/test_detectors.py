@@ -1,0 +1,111 @@
+"""Both detectors on rendered frames, the committed SSD model, and the no-torch-at-runtime rule."""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from drone_agent.sim.camera import CameraEffects, CameraRenderer
+from drone_agent.sim.world import World
+from drone_agent.vision.anchors import iou_matrix
+from drone_agent.vision.detectors import make_detector
+from drone_agent.vision.detectors.ssd import DEFAULT_MODEL_PATH, SsdDetector
+from drone_agent.vision.fisheye import CameraCalibration, rotation_from_rpy
+
+from .conftest import marker_down
+
+VIEWS = [  # height above the pad, offset north/east, roll/pitch/yaw degrees
+    (2.5, 0.3, -0.2, (0, 0, 10)),
+    (5.0, -2.0, 2.5, (5, -3, 60)),
+    (9.0, 4.0, -5.0, (-8, 6, -120)),
+    (14.0, 6.0, 7.0, (10, 10, 170)),
+]
+
+
+def _view(
+    renderer: CameraRenderer,
+    world: World,
+    h: float,
+    dn: float,
+    de: float,
+    rpy: tuple[float, float, float],
+):  # noqa: ANN202
+    m = world.marker("destination")
+    pos = np.array([m.north_m + dn, m.east_m + de, marker_down(world) - h])
+    R = rotation_from_rpy(*(math.radians(a) for a in rpy))  # noqa: N806
+    return renderer.render(pos, R, 1.0), renderer.project_marker("destination", pos, R)
+
+
+@pytest.fixture(scope="module")
+def ssd() -> SsdDetector:
+    return SsdDetector(threads=1, lens=CameraCalibration.load().model)
+
+
+@pytest.fixture(scope="module")
+def noisy_renderer(renderer: CameraRenderer) -> CameraRenderer:
+    """The default world with the camera's blur, exposure change and noise, and stream compression."""
+    fx = CameraEffects(motion_blur_px=1.5, brightness=0.8, noise_std=3.0, jpeg_quality=80)
+    return CameraRenderer(renderer.calibration, renderer.scene, effects=fx, seed=4)
+
+
+@pytest.mark.parametrize("view", VIEWS)
+def test_ssd_finds_the_pad_and_its_centre(
+    ssd: SsdDetector, noisy_renderer: CameraRenderer, world: World, view: tuple
+) -> None:  # type: ignore[type-arg]
+    image, proj = _view(noisy_renderer, world, *view)
+    detections = ssd.detect(image)
+    assert detections, "the pad was not detected"
+    best = detections[0]
+    assert iou_matrix(np.array([best.box_px]), np.array([proj.bbox_px]))[0, 0] > 0.5
+    assert math.dist(best.center_px, proj.center_px) < 3.0
+    assert 0.5 <= best.score <= 1.0
+
+
+def test_ssd_sees_no_pad_on_open_ground(
+    ssd: SsdDetector, noisy_renderer: CameraRenderer, world: World
+) -> None:
+    m = world.marker("destination")
+    b = world.buildings[0]
+    pos = np.array(
+        [b.north_m + 40.0, b.east_m - 30.0, marker_down(world) - 6.0]
+    )  # open ground, no pad in view
+    assert not noisy_renderer.project_marker("destination", pos, np.eye(3)).visible
+    assert ssd.detect(noisy_renderer.render(pos, np.eye(3))) == []
+    assert m.design == "h_square"
+
+
+@pytest.mark.parametrize("view", VIEWS[:3])
+def test_classical_finds_a_clean_pad(renderer: CameraRenderer, world: World, view: tuple) -> None:  # type: ignore[type-arg]
+    image, proj = _view(renderer, world, *view)
+    detections = make_detector("classical", lens=renderer.calibration.model).detect(image)
+    assert detections
+    assert min(math.dist(d.center_px, proj.center_px) for d in detections) < 2.0
+
+
+def test_bad_frames_and_names_are_refused() -> None:
+    with pytest.raises(ValueError, match="unknown detector"):
+        make_detector("yolo")
+    for bad in (
+        np.zeros((720, 900), np.uint8),
+        np.zeros((720, 900, 3), np.float32),
+        np.zeros((8, 8, 3), np.uint8),
+    ):
+        with pytest.raises(ValueError):
+            make_detector("classical").detect(bad)
+    with pytest.raises(FileNotFoundError, match="train it"):
+        SsdDetector(DEFAULT_MODEL_PATH.with_name("missing.onnx"))
+
+
+def test_runtime_never_imports_torch() -> None:
+    code = (
+        "import sys, numpy as np\n"
+        "from drone_agent.vision.detectors import make_detector\n"
+        "import drone_agent.vision.landing, drone_agent.vision.pipeline, drone_agent.vision.sources\n"
+        "make_detector('ssd').detect(np.zeros((720, 900, 3), np.uint8))\n"
+        "assert 'torch' not in sys.modules\n"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True, timeout=120)

@@ -1,0 +1,301 @@
+"""The precision lander's closed loop and decisions, with a kinematic vehicle and a perfect detector.
+
+The detector here is the renderer's projection of the true marker (what a
+perfect detector would return), so these tests exercise Algorithm 1, the
+profiles and the policies, not the network.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from drone_agent.sim.camera import CameraRenderer
+from drone_agent.sim.world import World
+from drone_agent.vision.config import DescentProfile, EstimateFilter, LandingConfig, NotFoundPolicy
+from drone_agent.vision.detectors.base import Detection
+from drone_agent.vision.fisheye import CameraCalibration, rotation_from_rpy
+from drone_agent.vision.landing import LandingPhase, LandingStep, PrecisionLander, VehicleSample
+from skydrop_contracts.enums import EventKind
+
+from .conftest import marker_down, range_reading
+
+DT = 0.05
+GEAR_M = 0.30  # centre of mass above the pad when landed (the simulator's default)
+
+
+class Kinematic:
+    """A vehicle whose velocity follows the setpoint with a lag; level flight, fixed heading."""
+
+    def __init__(self, pos: np.ndarray, yaw: float = 0.4) -> None:
+        self.pos = pos.astype(float)
+        self.vel = np.zeros(3)
+        self.R = rotation_from_rpy(0.0, 0.0, yaw)
+        self.t = 0.0
+
+    def step(self, cmd: np.ndarray) -> None:
+        self.vel += (cmd - self.vel) * min(1.0, DT / 0.3)
+        self.pos += self.vel * DT
+        self.t += DT
+
+
+class Scenario:
+    def __init__(
+        self,
+        renderer: CameraRenderer,
+        world: World,
+        config: LandingConfig,
+        start_off: tuple[float, float, float],
+    ) -> None:
+        self.renderer, self.world = renderer, world
+        m = world.marker("destination")
+        self.truth = np.array([m.north_m, m.east_m, marker_down(world)])
+        self.vehicle = Kinematic(self.truth + np.array(start_off))
+        guess = self.truth + np.array([1.0, -0.5, 0.0])  # dp_n is not exactly the marker
+        self.lander = PrecisionLander(config, renderer.calibration, guess, reference=world.origin)
+        self.steps: list[LandingStep] = []
+        self.blind = False  # the camera sees nothing
+
+    def sample(self) -> VehicleSample:
+        v = self.vehicle
+        return VehicleSample(
+            v.t, v.pos.copy(), v.vel.copy(), v.R, range_reading(v.pos, v.R, self.truth[2])
+        )
+
+    def detections(self) -> list[Detection]:
+        v = self.vehicle
+        proj = self.renderer.project_marker("destination", v.pos, v.R)
+        if self.blind or not proj.visible or proj.bbox_px is None:
+            return []
+        c = proj.center_px
+        return [Detection(box_px=proj.bbox_px, center_px=(float(c[0]), float(c[1])), score=0.9)]
+
+    def run(self, seconds: float, until_done: bool = True) -> LandingStep:
+        step = None
+        for _ in range(int(seconds / DT)):
+            step = self.lander.update(self.sample(), self.detections())
+            self.steps.append(step)
+            if until_done and step.done:
+                break
+            v = self.vehicle
+            v.step(step.velocity_ned_m_s)
+            v.pos[2] = min(v.pos[2], self.truth[2] - GEAR_M)  # the pad stops it
+        assert step is not None
+        return step
+
+    def events(self, kind: EventKind) -> list[tuple[EventKind, str, dict]]:
+        return [e for s in self.steps for e in s.events if e[0] is kind]
+
+
+@pytest.mark.parametrize("profile", [DescentProfile.PAPER, DescentProfile.GATED])
+@pytest.mark.parametrize("start", [(0.0, 0.0, -10.0), (5.0, -6.0, -10.0)])
+def test_lands_on_the_marker(
+    renderer: CameraRenderer,
+    world: World,
+    profile: DescentProfile,
+    start: tuple[float, float, float],
+) -> None:
+    sc = Scenario(renderer, world, LandingConfig(profile=profile), start)
+    last = sc.run(180.0)
+    assert last.touchdown and not last.give_up
+    assert np.hypot(*(sc.vehicle.pos[:2] - sc.truth[:2])) < 0.05
+    assert len(sc.events(EventKind.MARKER_DETECTED)) == 1
+    assert sc.events(EventKind.LANDING_ESTIMATE)
+    geo = last.estimate_geo
+    assert geo is not None and abs(geo.alt_amsl - world.marker("destination").alt_amsl) < 0.05
+
+
+def test_paper_profile_descends_slowly_while_far(renderer: CameraRenderer, world: World) -> None:
+    sc = Scenario(renderer, world, LandingConfig(kp=(0.05, 0.05)), (7.0, 0.0, -10.0))
+    sc.run(2.0, until_done=False)
+    assert sc.steps[-1].velocity_ned_m_s[2] == pytest.approx(0.1)
+    gated = Scenario(
+        renderer,
+        world,
+        LandingConfig(kp=(0.05, 0.05), profile=DescentProfile.GATED),
+        (7.0, 0.0, -10.0),
+    )
+    gated.run(2.0, until_done=False)
+    assert gated.steps[-1].velocity_ned_m_s[2] == 0.0
+
+
+def test_keeps_the_last_estimate_when_the_marker_is_not_seen(
+    renderer: CameraRenderer, world: World
+) -> None:
+    sc = Scenario(renderer, world, LandingConfig(filter=EstimateFilter.NONE), (1.0, 1.0, -8.0))
+    sc.run(1.0, until_done=False)
+    before = sc.steps[-1].estimate_ned_m.copy()
+    sc.blind = True
+    sc.run(0.4, until_done=False)
+    assert not sc.steps[-1].detected and sc.steps[-1].fix_ned_m is None
+    assert np.array_equal(sc.steps[-1].estimate_ned_m, before)
+    assert np.linalg.norm(before[:2] - sc.truth[:2]) < 0.02
+
+
+def test_lost_marker_holds_then_climbs_then_gives_up(
+    renderer: CameraRenderer, world: World
+) -> None:
+    cfg = LandingConfig(
+        lost_hold_after_s=0.5, lost_climb_after_s=2.0, max_climb_m=1.0, lost_give_up_s=6.0
+    )
+    sc = Scenario(renderer, world, cfg, (0.0, 0.0, -6.0))
+    sc.run(2.0, until_done=False)
+    sc.blind = True
+    sc.run(1.0, until_done=False)
+    assert sc.steps[-1].phase is LandingPhase.HOLDING
+    assert sc.steps[-1].velocity_ned_m_s[2] == 0.0
+    assert len(sc.events(EventKind.MARKER_LOST)) == 1
+    down_at_hold = sc.vehicle.pos[2]
+    sc.run(2.0, until_done=False)
+    assert sc.steps[-1].phase is LandingPhase.REACQUIRING
+    assert sc.vehicle.pos[2] < down_at_hold - 0.3  # climbing (down decreases)
+    sc.run(2.0, until_done=False)
+    assert sc.vehicle.pos[2] > down_at_hold - 1.3  # no higher than max_climb_m
+    last = sc.run(3.0)
+    assert last.give_up and last.phase is LandingPhase.POSITION_LANDING
+    decisions = [e[2]["decision"] for e in sc.events(EventKind.LANDING_DECISION)]
+    assert decisions == ["hold", "climb", "position_land"]
+
+
+def test_reacquiring_resumes_the_descent(renderer: CameraRenderer, world: World) -> None:
+    sc = Scenario(renderer, world, LandingConfig(), (0.0, 0.0, -6.0))
+    sc.run(2.0, until_done=False)
+    sc.blind = True
+    sc.run(1.5, until_done=False)
+    sc.blind = False
+    sc.run(0.2, until_done=False)
+    assert sc.steps[-1].phase is LandingPhase.DESCENDING
+    assert len(sc.events(EventKind.MARKER_REACQUIRED)) == 1
+    assert sc.steps[-1].velocity_ned_m_s[2] > 0
+
+
+def test_below_the_blind_height_the_descent_goes_on(renderer: CameraRenderer, world: World) -> None:
+    sc = Scenario(renderer, world, LandingConfig(), (0.0, 0.0, -2.0))
+    sc.run(3.0, until_done=False)  # down to ~1 m lens height
+    while sc.steps[-1].height_m > 0.8:
+        sc.run(DT, until_done=False)
+    sc.blind = True
+    last = sc.run(10.0)
+    assert last.touchdown
+    assert not sc.events(EventKind.MARKER_LOST)
+
+
+def test_below_the_blind_height_fixes_do_not_move_the_estimate(
+    renderer: CameraRenderer, world: World
+) -> None:
+    """A partial pad's centroid is biased near the ground: the estimate from above is kept."""
+    sc = Scenario(renderer, world, LandingConfig(), (0.0, 0.0, -2.0))
+    sc.run(3.0, until_done=False)
+    while sc.steps[-1].height_m > 0.9:
+        sc.run(DT, until_done=False)
+    held = sc.steps[-1].estimate_ned_m.copy()
+    true_detections = sc.detections
+
+    def off_centre() -> list[Detection]:  # the detections now point ~0.5 m off
+        return [
+            Detection(d.box_px, (d.center_px[0] + 150.0, d.center_px[1]), d.score)
+            for d in true_detections()
+        ]
+
+    sc.detections = off_centre  # type: ignore[method-assign]
+    last = sc.run(10.0)
+    assert last.touchdown
+    assert np.hypot(*(last.estimate_ned_m[:2] - held[:2])) < 0.05
+    assert not any(s.detected for s in sc.steps if s.height_m < 1.0)
+
+
+def test_not_found_position_landing(renderer: CameraRenderer, world: World) -> None:
+    sc = Scenario(renderer, world, LandingConfig(acquire_timeout_s=3.0), (0.0, 0.0, -10.0))
+    sc.blind = True
+    last = sc.run(10.0)
+    assert last.give_up and sc.vehicle.t == pytest.approx(3.0, abs=0.1)
+    (event,) = sc.events(EventKind.LANDING_DECISION)
+    assert event[2]["decision"] == "position_land" and event[2]["reason"] == "marker_not_found"
+    # While acquiring it held height and moved toward dp_n, not the marker.
+    assert all(s.velocity_ned_m_s[2] == 0.0 for s in sc.steps[:-1])
+
+
+def test_not_found_search_pattern_then_position_landing(
+    renderer: CameraRenderer, world: World
+) -> None:
+    cfg = LandingConfig(
+        acquire_timeout_s=1.0,
+        not_found_policy=NotFoundPolicy.SEARCH,
+        search_timeout_s=20.0,
+        search_leg_m=2.0,
+    )
+    sc = Scenario(renderer, world, cfg, (0.0, 0.0, -10.0))
+    sc.blind = True
+    positions = []
+    for _ in range(int(21.5 / DT)):
+        step = sc.run(DT, until_done=False)
+        positions.append(sc.vehicle.pos[:2].copy())
+        if step.give_up:
+            break
+    assert step.give_up
+    decisions = [e[2]["decision"] for e in sc.events(EventKind.LANDING_DECISION)]
+    assert decisions == ["search", "position_land"]
+    spread = np.ptp(np.array(positions), axis=0)
+    assert np.all(spread > 2.5)  # it flew a pattern around the point, not a hover
+
+
+def test_search_finds_a_marker_off_the_point(renderer: CameraRenderer, world: World) -> None:
+    cfg = LandingConfig(
+        acquire_timeout_s=1.0, not_found_policy=NotFoundPolicy.SEARCH, search_leg_m=3.0
+    )
+    sc = Scenario(renderer, world, cfg, (0.0, 0.0, -3.0))
+    sc.lander.guess = sc.truth + np.array(
+        [6.0, 4.0, 0.0]
+    )  # dp_n 7 m off: at 3 m the marker is out of view
+    sc.vehicle.pos = sc.lander.guess + np.array([0.0, 0.0, -3.0])
+    last = sc.run(120.0)
+    assert last.touchdown
+    assert (
+        np.hypot(*(sc.vehicle.pos[:2] - sc.truth[:2])) < 0.15
+    )  # found late and low: less time to converge
+
+
+def test_a_far_false_detection_does_not_move_the_estimate(
+    renderer: CameraRenderer, world: World
+) -> None:
+    sc = Scenario(renderer, world, LandingConfig(), (0.0, 0.0, -8.0))
+    sc.run(1.0, until_done=False)
+    before = sc.steps[-1].estimate_ned_m.copy()
+    true = sc.detections()[0]
+    false = Detection(box_px=(10, 10, 40, 40), center_px=(25.0, 25.0), score=0.99)
+    step = sc.lander.update(sc.sample(), [false])
+    assert not step.detected
+    assert np.allclose(step.estimate_ned_m, before)
+    step = sc.lander.update(sc.sample(), [false, true])  # both seen: the one near the estimate wins
+    assert step.detected and np.linalg.norm(step.fix_ned_m[:2] - sc.truth[:2]) < 0.05
+
+
+def test_vehicle_sample_from_telemetry(world: World) -> None:
+    dest = world.marker_geo("destination")
+    s = VehicleSample.from_geo(
+        1.0, world.origin, dest, (1.0, 0.0, 0.0), (0.0, 0.0, math.pi / 2), 3.0
+    )
+    m = world.marker("destination")
+    assert s.position_ned_m[:2] == pytest.approx([-m.north_m, -m.east_m], abs=0.01)
+    assert s.yaw_rad == pytest.approx(math.pi / 2)
+    assert s.range_m == 3.0
+    assert isinstance(CameraCalibration.load(), CameraCalibration)
+
+
+def test_a_range_reading_off_the_roof_is_not_the_height(
+    renderer: CameraRenderer, world: World
+) -> None:
+    """Beside the roof the beam meets the ground a storey below: the fix uses the altitude."""
+    sc = Scenario(renderer, world, LandingConfig(), (5.0, -6.0, -10.0))
+    storey_m = 12.0
+    v = sc.vehicle
+    sample = VehicleSample(
+        v.t, v.pos.copy(), v.vel.copy(), v.R, range_reading(v.pos, v.R, sc.truth[2] + storey_m)
+    )
+    step = sc.lander.update(sample, sc.detections())
+    assert step.detected and step.fix_ned_m is not None
+    # The altitude above dp_n (0.0 m here) gives the height; the 22 m range would put it ~6 m off.
+    assert np.linalg.norm(step.fix_ned_m[:2] - sc.truth[:2]) < 0.3
+    assert step.height_m == pytest.approx(10.0 - 0.2, abs=0.5)
