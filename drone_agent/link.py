@@ -192,7 +192,8 @@ class GcsLink:
         ) as ws:
             hello = await self._handler.hello()
             await ws.send(encode(hello))
-            welcome = await asyncio.wait_for(self._await_welcome(ws), s.hello_timeout_s)
+            async with asyncio.timeout(s.hello_timeout_s):
+                welcome = await self._await_welcome(ws)
             down_s = (
                 self.down_for_s() if self.vehicle_id is not None else None
             )  # None: first link since start
@@ -346,4 +347,5 @@ class GcsLink:
                         return
                     sent_at[message_id] = now
             with contextlib.suppress(TimeoutError):
-                await asyncio.wait_for(self._outbox_changed.wait(), timeout=resend / 2)
+                async with asyncio.timeout(resend / 2):
+                    await self._outbox_changed.wait()

@@ -89,7 +89,8 @@ class Controller:
         while True:
             timeout = max(0.0, next_step - loop.time())
             try:
-                request = await asyncio.wait_for(self._inbox.get(), timeout)
+                async with asyncio.timeout(timeout):
+                    request = await self._inbox.get()
             except TimeoutError:
                 request = None
             if request is not None:

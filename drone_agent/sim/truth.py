@@ -46,7 +46,8 @@ class TruthServer:
 
     async def _handle(self, reader: asyncio.StreamReader, writer: asyncio.StreamWriter) -> None:
         try:
-            head = await asyncio.wait_for(reader.readuntil(b"\r\n\r\n"), timeout=5.0)
+            async with asyncio.timeout(5.0):
+                head = await reader.readuntil(b"\r\n\r\n")
             status, body = self._respond(head[:_MAX_REQUEST_BYTES])
         except (
             asyncio.IncompleteReadError,

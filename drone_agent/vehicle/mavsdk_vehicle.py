@@ -220,7 +220,8 @@ class MavsdkVehicle(Vehicle):
     async def _learn_mission(self) -> None:
         """Download the mission on board: after an agent restart it is the only way to know its length."""
         with contextlib.suppress(MavsdkError, TimeoutError):
-            items = await asyncio.wait_for(self._mission.download_mission(), UPLOAD_TIMEOUT_S)
+            async with asyncio.timeout(UPLOAD_TIMEOUT_S):
+                items = await self._mission.download_mission()
             if self._progress[1] == 0:
                 self._progress = (self._progress[0], len(items))
                 self._refresh_progress()
@@ -308,7 +309,8 @@ class MavsdkVehicle(Vehicle):
         if self._mavsdk is None or not self._state.connected:
             return Result.failure(f"{what}: autopilot not connected")
         try:
-            await asyncio.wait_for(call(), timeout_s)
+            async with asyncio.timeout(timeout_s):
+                await call()
         except MavsdkError as exc:
             return Result.failure(f"{what}: {exc}")
         except TimeoutError:
@@ -324,7 +326,8 @@ class MavsdkVehicle(Vehicle):
                 return False
             self._mode_changed.clear()
             with contextlib.suppress(TimeoutError):
-                await asyncio.wait_for(self._mode_changed.wait(), remaining)
+                async with asyncio.timeout(remaining):
+                    await self._mode_changed.wait()
         return True
 
     async def upload_mission(self, items: Sequence[MissionItem]) -> Result:
@@ -439,7 +442,8 @@ class MavsdkVehicle(Vehicle):
                     wait := min(deadline, resend_at if not in_progress else deadline) - loop.time()
                 ) > 0:
                     try:
-                        ack = await asyncio.wait_for(acks.get(), wait)
+                        async with asyncio.timeout(wait):
+                            ack = await acks.get()
                     except TimeoutError:
                         break
                     if ack.get("command") != MAV_CMD_DO_GRIPPER:

@@ -61,7 +61,8 @@ class RedisHub(Hub):
             asyncio.create_task(self._read(), name="redis-hub-reader"),
             asyncio.create_task(self._write(), name="redis-hub-writer"),
         ]
-        await asyncio.wait_for(confirmed, _SUBSCRIBE_TIMEOUT_S)
+        async with asyncio.timeout(_SUBSCRIBE_TIMEOUT_S):
+            await confirmed
         del self._confirmed[own]
         log.info("redis_hub_started", url=self._url, prefix=self._prefix)
 
@@ -92,7 +93,8 @@ class RedisHub(Hub):
         subscription = await super().subscribe(topics, maxsize)
         waits = [self._confirmed[self._prefix + t] for t in subscription.topics]
         try:
-            await asyncio.wait_for(asyncio.gather(*waits), _SUBSCRIBE_TIMEOUT_S)
+            async with asyncio.timeout(_SUBSCRIBE_TIMEOUT_S):
+                await asyncio.gather(*waits)
         except (TimeoutError, RedisError, OSError) as exc:
             await subscription.aclose()
             raise HubError(f"Redis did not confirm the subscription to {sorted(topics)}") from exc

@@ -57,7 +57,8 @@ async def _receive_hello(socket: AgentSocket, peer: str, vehicle_id: int) -> Hel
         await _refuse(socket, close_code, code, message, peer=peer, vehicle_id=vehicle_id, **more)
 
     try:
-        raw = await asyncio.wait_for(socket.receive(), HELLO_TIMEOUT_S)
+        async with asyncio.timeout(HELLO_TIMEOUT_S):
+            raw = await socket.receive()
     except TimeoutError:
         await refuse(CLOSE_HELLO_TIMEOUT, "bad_message", f"no hello within {HELLO_TIMEOUT_S:g} s")
         return None

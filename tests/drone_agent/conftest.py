@@ -156,16 +156,20 @@ class Flight:
             delivery_id=delivery_id,
             action=action,
         )
-        result = await asyncio.wait_for(self.controller.submit(cmd), 10)
+        async with asyncio.timeout(10):
+            result = await self.controller.submit(cmd)
         assert result is not None
         return result
 
     async def assign(self, message: AssignDelivery | None = None) -> None:
-        await asyncio.wait_for(self.controller.submit(message or assignment()), 10)
+        async with asyncio.timeout(10):
+            await self.controller.submit(message or assignment())
 
     async def wait_state(self, state: AgentState, timeout_s: float = 15.0) -> None:
+        """Until the controller is in ``state`` and its transition is recorded (the event
+        is written a moment after the state changes)."""
         deadline = time.monotonic() + timeout_s
-        while self.controller.state is not state:
+        while self.controller.state is not state or (await self.states())[-1:] != [state.value]:
             if time.monotonic() > deadline:
                 raise AssertionError(
                     f"still {self.controller.state} (wanted {state}); states: {await self.states()}"

@@ -139,8 +139,9 @@ async def running(link: GcsLink) -> AsyncIterator[GcsLink]:
         yield link
     finally:
         task.cancel()
-        with contextlib.suppress(asyncio.CancelledError):
-            await task
+        async with asyncio.timeout(5):  # a link that ignores its cancellation fails, not hangs
+            with contextlib.suppress(asyncio.CancelledError):
+                await task
 
 
 async def until(predicate: Callable[[], bool], timeout_s: float = 5.0) -> None:
@@ -304,3 +305,24 @@ async def test_a_link_that_came_up_redials_at_once_however_it_ended(
         await until(lambda: gcs.connections >= 5, timeout_s=10)
         # Each redial starts the backoff afresh: never the 30 s an ever-growing count would reach.
         assert link.backoff.attempt <= 1
+
+
+async def test_the_link_stops_when_cancelled_at_any_moment_of_a_redial(
+    gcs: Gcs, outbox: Outbox
+) -> None:
+    # Python 3.11's asyncio.wait_for loses a cancellation that lands as the awaited
+    # welcome arrives: the agent would never shut down (and this suite once hung on it).
+    async def crash(ws: ServerConnection, hello: Hello) -> None:
+        await ws.close(1011, "GCS restarting")
+
+    gcs.session = crash
+    fast = FAST.model_copy(update={"reconnect_min_s": 0.002, "reconnect_max_s": 0.004})
+    for attempt in range(60):
+        link = GcsLink(gcs.url, TOKEN, fast, outbox, Handler())
+        task = asyncio.create_task(link.run())
+        await asyncio.sleep(0.02 + 0.0007 * attempt)  # sweeps the cancel across the handshake
+        task.cancel()
+        async with asyncio.timeout(3):
+            with contextlib.suppress(asyncio.CancelledError):
+                await task
+        assert task.cancelled(), f"attempt {attempt}: the link swallowed its cancellation"

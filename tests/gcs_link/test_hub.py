@@ -26,7 +26,8 @@ async def test_messages_arrive_in_order_on_their_topic_only(hub: Hub) -> None:
             await hub.publish("a", f"a{i}")
         await hub.publish("b", "b0")
         got_a = [m.payload for m in await receive(on_a, 500)]
-        got_b = await asyncio.wait_for(on_b.get(), 5)
+        async with asyncio.timeout(5):
+            got_b = await on_b.get()
         assert got_a == [f"a{i}" for i in range(500)]
         assert (got_b.topic, got_b.payload) == ("b", "b0")
         assert on_b.get_nowait() is None

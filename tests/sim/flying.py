@@ -28,7 +28,8 @@ async def first(
         raise AssertionError("stream ended")
 
     try:
-        return await asyncio.wait_for(_wait(), within_s)
+        async with asyncio.timeout(within_s):
+            return await _wait()
     finally:
         await stream.aclose()
 

@@ -168,7 +168,8 @@ class MjpegServer:
                 await writer.wait_closed()
 
     async def _serve(self, reader: asyncio.StreamReader, writer: asyncio.StreamWriter) -> None:
-        head = await asyncio.wait_for(reader.readuntil(b"\r\n\r\n"), timeout=10.0)
+        async with asyncio.timeout(10.0):
+            head = await reader.readuntil(b"\r\n\r\n")
         if len(head) > _MAX_REQUEST_BYTES:
             await _respond(writer, 431, b"request header too large\n")
             return

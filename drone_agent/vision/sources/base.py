@@ -96,7 +96,8 @@ class FrameSource(abc.ABC):
                 return None
             self._new.clear()
             with contextlib.suppress(TimeoutError):
-                await asyncio.wait_for(self._new.wait(), remaining)
+                async with asyncio.timeout(remaining):
+                    await self._new.wait()
 
     async def close(self) -> None:
         if self._task is not None:
