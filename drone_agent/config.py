@@ -91,6 +91,15 @@ class FlightSettings(_Section):
     settle_speed_m_s: float = Field(
         default=0.3, gt=0, le=5, description="... and below this ground speed"
     )
+    position_land_estimate_radius_m: float = Field(
+        default=5.0,
+        ge=0,
+        le=50,
+        description=(
+            "a position landing flies to the vision estimate of the marker only within this of"
+            " dp_n; farther it is a lost track, not the pad (0: always dp_n)"
+        ),
+    )
     phase_timeout_s: float = Field(
         default=600.0, gt=0, le=7200, description="a phase that takes longer fails the delivery"
     )

@@ -6,11 +6,12 @@ import asyncio
 
 import pytest
 
+from drone_agent.mission.phases.landing import PositionLandingPhase
 from drone_agent.vehicle.base import FlightMode
 from skydrop_contracts.enums import AgentState as S
 from skydrop_contracts.enums import CommandAction as A
 from skydrop_contracts.enums import EventKind as K
-from skydrop_contracts.geo import distance_m
+from skydrop_contracts.geo import LocalProjection, Ned, distance_m
 
 from .conftest import DESTINATION, HOME, Flight, assignment, fast_settings
 
@@ -266,3 +267,25 @@ async def test_agent_restart_in_the_air_holds_and_reports(vehicle, outbox, clock
         assert reached[:3] == [0, 1, 2]  # no item reported twice across the restart
     finally:
         await second.stop()
+
+
+@pytest.mark.parametrize(
+    ("estimate_off_m", "radius_m", "on_estimate"),
+    [(3.0, 5.0, True), (8.0, 5.0, False), (3.0, 0.0, False)],
+)
+async def test_a_position_landing_flies_to_the_vision_estimate_only_near_dp_n(  # type: ignore[no-untyped-def]
+    vehicle, outbox, clock, estimate_off_m: float, radius_m: float, on_estimate: bool
+) -> None:
+    settings = fast_settings(flight={"position_land_estimate_radius_m": radius_m})
+    flight = Flight(vehicle, outbox, settings, clock)
+    await flight.start()
+    try:
+        await flight.assign()
+        await flight.wait_state(S.READY)
+        ctx = flight.controller.ctx
+        dp_n = ctx.require_delivery().destination
+        ctx.landing_target = LocalProjection.at(dp_n).to_geo(Ned(0.0, estimate_off_m, 0.0))
+        target = PositionLandingPhase(ctx).target()
+        assert distance_m(target, ctx.landing_target if on_estimate else dp_n) < 0.01
+    finally:
+        await flight.stop()

@@ -29,8 +29,6 @@ from ..context import MissionContext
 from ..machine import Trigger
 from .base import Phase, TouchdownWatch
 
-MAX_ESTIMATE_OFFSET_M = 5.0  # a fallback landing trusts a marker estimate this close to dp_n
-
 HOLD_MODES = frozenset({FlightMode.HOLD})
 LAND_MODES = frozenset({FlightMode.LAND})
 OFFBOARD_MODES = frozenset({FlightMode.OFFBOARD})
@@ -258,7 +256,8 @@ class PositionLandingPhase(Phase):
         estimate = self.ctx.landing_target
         # An estimate far from dp_n is a lost track, not the pad: landing there put the vehicle
         # on the ground beside the building.
-        if estimate is None or distance_m(estimate, point) > MAX_ESTIMATE_OFFSET_M:
+        radius = self.ctx.settings.flight.position_land_estimate_radius_m
+        if estimate is None or distance_m(estimate, point) > radius:
             return point
         return estimate
 
