@@ -334,6 +334,14 @@ def main(argv: list[str] | None = None) -> int:
         "--filter", choices=[v.value for v in EstimateFilter], default=LandingConfig().filter.value
     )
     p.add_argument(
+        "--kp",
+        type=float,
+        nargs=2,
+        metavar=("FORWARD", "RIGHT"),
+        default=LandingConfig().kp,
+        help="the guidance's proportional gains, 1/s (landing.kp)",
+    )
+    p.add_argument(
         "--compare",
         action="store_true",
         help="also run every profile x filter on the same scenarios",
@@ -350,7 +358,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     t0 = time.monotonic()
-    config = LandingConfig(profile=DescentProfile(args.profile), filter=EstimateFilter(args.filter))
+    config = LandingConfig(
+        profile=DescentProfile(args.profile), filter=EstimateFilter(args.filter), kp=tuple(args.kp)
+    )
     summary, results = bench(args, config, detector, "main")
     figure7(
         results,
@@ -363,6 +373,7 @@ def main(argv: list[str] | None = None) -> int:
         "profile": config.profile.value,
         "filter": config.filter.value,
         "detector": detector.name,
+        "kp": list(config.kp),
     }
     if args.compare:
         comparison = {}
@@ -370,7 +381,7 @@ def main(argv: list[str] | None = None) -> int:
             for flt in EstimateFilter:
                 if (profile, flt) == (config.profile, config.filter):
                     continue
-                variant = LandingConfig(profile=profile, filter=flt)
+                variant = LandingConfig(profile=profile, filter=flt, kp=config.kp)
                 comparison[f"{profile.value}+{flt.value}"], _ = bench(
                     args, variant, detector, f"{profile.value}+{flt.value}"
                 )
