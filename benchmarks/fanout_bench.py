@@ -224,9 +224,8 @@ async def _browsers(
         frames = 0
         while time.time() < window[1] + 1.0:
             try:
-                raw = await asyncio.wait_for(
-                    ws.recv(decode=False), timeout=window[1] + 1.0 - time.time()
-                )
+                async with asyncio.timeout(window[1] + 1.0 - time.time()):
+                    raw = await ws.recv(decode=False)
             except TimeoutError:
                 return
             except ConnectionClosed:

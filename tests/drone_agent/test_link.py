@@ -292,12 +292,13 @@ def test_backoff_grows_to_its_cap_with_jitter_and_starts_afresh() -> None:
     assert backoff.next_s() == 5.0
 
 
+async def crash(ws: ServerConnection, hello: Hello) -> None:
+    await ws.close(1011, "GCS restarting")  # an abnormal end, as a restart or crash gives
+
+
 async def test_a_link_that_came_up_redials_at_once_however_it_ended(
     gcs: Gcs, outbox: Outbox
 ) -> None:
-    async def crash(ws: ServerConnection, hello: Hello) -> None:
-        await ws.close(1011, "GCS restarting")  # an abnormal end, as a restart or crash gives
-
     gcs.session = crash
     slow = FAST.model_copy(update={"reconnect_min_s": 0.05, "reconnect_max_s": 30.0})
     link = GcsLink(gcs.url, TOKEN, slow, outbox, Handler())
@@ -312,9 +313,6 @@ async def test_the_link_stops_when_cancelled_at_any_moment_of_a_redial(
 ) -> None:
     # Python 3.11's asyncio.wait_for loses a cancellation that lands as the awaited
     # welcome arrives: the agent would never shut down (and this suite once hung on it).
-    async def crash(ws: ServerConnection, hello: Hello) -> None:
-        await ws.close(1011, "GCS restarting")
-
     gcs.session = crash
     fast = FAST.model_copy(update={"reconnect_min_s": 0.002, "reconnect_max_s": 0.004})
     for attempt in range(60):

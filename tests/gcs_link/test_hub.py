@@ -16,8 +16,13 @@ from tests.support.tcp_proxy import TcpProxy
 from .conftest import require_redis
 
 
+async def next_message(subscription: Subscription, timeout_s: float = 5.0) -> HubMessage:
+    async with asyncio.timeout(timeout_s):
+        return await subscription.get()
+
+
 async def receive(subscription: Subscription, count: int) -> list[HubMessage]:
-    return [await asyncio.wait_for(subscription.get(), 5) for _ in range(count)]
+    return [await next_message(subscription) for _ in range(count)]
 
 
 async def test_messages_arrive_in_order_on_their_topic_only(hub: Hub) -> None:
@@ -26,8 +31,7 @@ async def test_messages_arrive_in_order_on_their_topic_only(hub: Hub) -> None:
             await hub.publish("a", f"a{i}")
         await hub.publish("b", "b0")
         got_a = [m.payload for m in await receive(on_a, 500)]
-        async with asyncio.timeout(5):
-            got_b = await on_b.get()
+        got_b = await next_message(on_b)
         assert got_a == [f"a{i}" for i in range(500)]
         assert (got_b.topic, got_b.payload) == ("b", "b0")
         assert on_b.get_nowait() is None
@@ -49,7 +53,7 @@ async def test_unsubscribed_receives_nothing_more(hub: Hub) -> None:
     gone = await hub.subscribe(["t"])
     await gone.aclose()
     await hub.publish("t", "after")
-    assert (await asyncio.wait_for(keep.get(), 5)).payload == "after"
+    assert (await next_message(keep)).payload == "after"
     assert gone.get_nowait() is None
     await keep.aclose()
 
@@ -92,7 +96,7 @@ async def test_redis_prefixes_isolate_deployments(make_hub: Callable[[str], Hub]
         subscription = await mine.subscribe(["live"])
         await other.publish("live", "not for you")
         await mine.publish("live", "for you")
-        assert (await asyncio.wait_for(subscription.get(), 5)).payload == "for you"
+        assert (await next_message(subscription)).payload == "for you"
         assert subscription.get_nowait() is None
     finally:
         await other.aclose()
@@ -115,7 +119,7 @@ async def test_redis_outage_is_reported_and_survived(redis_prefix: str) -> None:
     try:
         subscription = await hub.subscribe(["live"])
         await hub.publish("live", "before")
-        assert (await asyncio.wait_for(subscription.get(), 5)).payload == "before"
+        assert (await next_message(subscription)).payload == "before"
         proxy.cut()
 
         async def refused() -> bool:
@@ -135,7 +139,7 @@ async def test_redis_outage_is_reported_and_survived(redis_prefix: str) -> None:
                 with contextlib.suppress(HubError):
                     await hub.publish("live", "after")
                 with contextlib.suppress(TimeoutError):
-                    if (await asyncio.wait_for(subscription.get(), 0.5)).payload == "after":
+                    if (await next_message(subscription, 0.5)).payload == "after":
                         break
     finally:
         await hub.aclose()

@@ -38,9 +38,8 @@ async def test_takeoff_and_land_go_through_px4s_landed_states(sim: SimHandle) ->
         states: list[LandedState] = []
         started = asyncio.Event()
         watcher = asyncio.create_task(_collect_landed_states(tel, states, started))
-        await asyncio.wait_for(
-            started.wait(), 5.0
-        )  # the stream's first sample before anything moves
+        async with asyncio.timeout(5.0):  # the stream's first sample before anything moves
+            await started.wait()
         await action.set_takeoff_altitude(8.0)
         await action.arm()
         await action.takeoff()
