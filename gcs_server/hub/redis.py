@@ -27,6 +27,7 @@ from .base import Hub, HubError, HubMessage, Subscription
 
 log = structlog.get_logger(__name__)
 
+_CLOSE_TIMEOUT_S = 5.0
 _SUBSCRIBE_TIMEOUT_S = 5.0
 _RETRY_S = (0.2, 0.5, 1.0, 2.0, 5.0)
 _MAX_BATCH = 500
@@ -69,14 +70,16 @@ class RedisHub(Hub):
     async def aclose(self) -> None:
         for task in self._tasks:
             task.cancel()
-        for task in self._tasks:
-            with contextlib.suppress(asyncio.CancelledError):
-                await task
+        # Bounded: once in CI a closing hub waited for ever (no timer left in the loop) on a
+        # reader inside redis-py's blocking get_message; a shutdown must not hang on it.
+        with contextlib.suppress(TimeoutError, RedisError, OSError):
+            async with asyncio.timeout(_CLOSE_TIMEOUT_S):
+                await asyncio.gather(*self._tasks, return_exceptions=True)
+                if self._pubsub is not None:
+                    await self._pubsub.aclose()
+                if self._redis is not None:
+                    await self._redis.aclose()
         self._tasks = []
-        if self._pubsub is not None:
-            await self._pubsub.aclose()
-        if self._redis is not None:
-            await self._redis.aclose()
         self._by_topic.clear()
 
     async def publish(self, topic: str, payload: str) -> None:
