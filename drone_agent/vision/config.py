@@ -84,7 +84,7 @@ class LandingConfig(BaseModel):
     final_gate_height_m: float = Field(
         1.0,
         ge=0.0,
-        description="paper: from this height down to the last stage, descend only while the "
+        description="paper: from this height down to the pad, descend only while the "
         "horizontal error is within final_gate_m (gusts push the vehicle off in the last metre)",
     )
     final_gate_m: float = Field(
@@ -92,6 +92,18 @@ class LandingConfig(BaseModel):
         ge=0.0,
         description="paper: the final approach's horizontal acceptance radius (PX4 precland's "
         "PLD_HACC_RAD); 0 is the paper's profile exactly",
+    )
+    gate_lookahead_s: float = Field(
+        0.5,
+        ge=0.0,
+        description="the gates judge the horizontal error this far ahead too (at the current "
+        "velocity): no descending while a gust carries the vehicle off the pad",
+    )
+    gate_timeout_s: float = Field(
+        20.0,
+        gt=0.0,
+        description="held this long in all by a gate within final_gate_height_m of the pad: "
+        "finish the descent regardless (wind that never lets the vehicle settle)",
     )
     gate_min_m: float = Field(
         0.15, gt=0.0, description="gated: horizontal error allowed at the ground"

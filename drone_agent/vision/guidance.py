@@ -43,25 +43,34 @@ def horizontal_velocity(
     return v * (limit / speed) if speed > limit else v
 
 
-def descent_speed(config: LandingConfig, horizontal_error_m: float, height_m: float) -> float:
-    """Down velocity (m/s, positive = descend) for the configured profile."""
+def descent_speed(
+    config: LandingConfig, horizontal_error_m: float, height_m: float, gate: bool = True
+) -> float:
+    """Down velocity (m/s, positive = descend) for the configured profile.
+
+    The horizontal acceptance gate holds the height while the vehicle is off the pad, down to
+    the ground: a gust in the last 0.3 m moves a vehicle half a metre in a second, and the
+    paper's unconditional last stage would land it there. ``gate=False`` opens it (the lander's
+    timeout on holding).
+    """
     if config.profile is DescentProfile.PAPER:
-        if height_m <= config.final_height_m:
-            return config.final_descent_m_s
         if (
-            config.final_gate_m > 0.0
+            gate
+            and config.final_gate_m > 0.0
             and height_m <= config.final_gate_height_m
             and horizontal_error_m > config.final_gate_m
         ):
             return 0.0  # PX4's final approach: go down the last metre only over the pad
+        if height_m <= config.final_height_m:
+            return config.final_descent_m_s
         if horizontal_error_m > config.far_error_m:
             return config.far_descent_m_s
         return config.descent_m_s
-    gate = config.gate_min_m + config.gate_per_height * max(height_m, 0.0)
+    radius = config.gate_min_m + config.gate_per_height * max(height_m, 0.0)
+    if gate and horizontal_error_m > radius:
+        return 0.0
     if height_m <= config.final_height_m:
         return config.final_descent_m_s
-    if horizontal_error_m > gate:
-        return 0.0
     return float(
         np.clip(
             config.gated_descent_per_height * height_m,

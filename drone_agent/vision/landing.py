@@ -167,6 +167,9 @@ class PrecisionLander:
         self._search_t0 = 0.0
         self._last_estimate_event_t = -math.inf
         self._jumps = 0
+        self._last_t: float | None = None
+        self._gate_held_s = 0.0  # time the gates held the height within final_gate_height_m
+        self._gate_open = True
 
     # ----------------------------------------------------------------- helpers
 
@@ -253,6 +256,8 @@ class PrecisionLander:
         if self._t0 is None:
             self._t0, self._yaw = t, s.yaw_rad
         assert self._yaw is not None
+        dt = t - self._last_t if self._last_t is not None else 0.0
+        self._last_t = t
         self.filter.predict(t, s.position_ned_m, s.velocity_ned_m_s)
         estimate = self.filter.estimate_ned_m
         target_down = float(estimate[2]) if estimate is not None else float(self.guess[2])
@@ -320,7 +325,7 @@ class PrecisionLander:
         v_ne = horizontal_velocity(c, error, s.velocity_ned_m_s[:2], s.yaw_rad)
         unseen = t - self._last_seen_t
         if accepted or height <= c.blind_height_m or unseen < c.lost_hold_after_s:
-            v_d = descent_speed(c, float(np.hypot(*error)), height)
+            v_d = self._descent(s, error, height, dt, events)
             if (
                 not accepted
                 and height <= c.blind_height_m
@@ -341,6 +346,34 @@ class PrecisionLander:
                 )
             )
         return self._step(s, np.array([v_ne[0], v_ne[1], v_d]), accepted, fix, height, events)
+
+    def _descent(
+        self,
+        s: VehicleSample,
+        error: np.ndarray,
+        height: float,
+        dt: float,
+        events: list[LandingEvent],
+    ) -> float:
+        """The profile's descent speed, judged on the error now and ``gate_lookahead_s`` ahead."""
+        c = self.config
+        ahead = error - s.velocity_ned_m_s[:2] * c.gate_lookahead_s
+        gate_error = max(float(np.hypot(*error)), float(np.hypot(*ahead)))
+        v_d = descent_speed(c, gate_error, height, gate=self._gate_open)
+        if v_d == 0.0 and height <= c.final_gate_height_m:
+            self._gate_held_s += dt
+            if self._gate_held_s > c.gate_timeout_s:
+                self._gate_open = False
+                events.append(
+                    (
+                        EventKind.LANDING_DECISION,
+                        f"held off the pad for {self._gate_held_s:.0f} s near it: "
+                        "finishing the descent regardless",
+                        {"decision": "gate_timeout", "error_m": round(gate_error, 3)},
+                    )
+                )
+                v_d = descent_speed(c, gate_error, height, gate=False)
+        return v_d
 
     def _not_found(
         self, s: VehicleSample, height: float, events: list[LandingEvent]

@@ -42,9 +42,10 @@ def test_paper_profile() -> None:
     assert descent_speed(cfg, 6.0, 10.0) == 0.1
     assert descent_speed(cfg, 5.0, 10.0) == 0.5
     assert descent_speed(cfg, 0.2, 0.3) == 0.3
-    assert descent_speed(cfg, 8.0, 0.2) == 0.3  # the last stage never stops
-    # The last metre above it only over the pad (PX4's acceptance radius) ...
+    # The last metre, the last stage included, only over the pad (PX4's acceptance radius) ...
     assert descent_speed(cfg, 0.3, 0.8) == 0.0
+    assert descent_speed(cfg, 0.3, 0.2) == 0.0
+    assert descent_speed(cfg, 0.3, 0.2, gate=False) == 0.3  # (the lander's gate timeout)
     assert descent_speed(cfg, 0.15, 0.8) == 0.5
     assert descent_speed(cfg, 0.3, 1.5) == 0.5
     # ... unless turned off: the paper's profile exactly.
@@ -57,7 +58,9 @@ def test_gated_profile_holds_until_inside_the_gate() -> None:
     assert descent_speed(cfg, 1.0, 10.0) == pytest.approx(1.0)
     assert descent_speed(cfg, 0.1, 2.0) == pytest.approx(0.4)
     assert descent_speed(cfg, 0.3, 1.0) == 0.0  # gate at 1 m: 0.27 m
-    assert descent_speed(cfg, 0.3, 0.25) == 0.3  # the last stage always finishes
+    assert descent_speed(cfg, 0.3, 0.25) == 0.0  # gate at 0.25 m: 0.18 m
+    assert descent_speed(cfg, 0.1, 0.25) == 0.3  # the last stage
+    assert descent_speed(cfg, 0.3, 0.25, gate=False) == 0.3
 
 
 @pytest.mark.parametrize(

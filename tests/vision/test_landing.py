@@ -27,16 +27,20 @@ GEAR_M = 0.30  # centre of mass above the pad when landed (the simulator's defau
 
 
 class Kinematic:
-    """A vehicle whose velocity follows the setpoint with a lag; level flight, fixed heading."""
+    """A vehicle whose velocity follows the setpoint with a lag; level flight, fixed heading.
+
+    ``wind`` is a drift its velocity loop does not cancel (no integrator): it lands in ``vel``.
+    """
 
     def __init__(self, pos: np.ndarray, yaw: float = 0.4) -> None:
         self.pos = pos.astype(float)
         self.vel = np.zeros(3)
+        self.wind = np.zeros(3)
         self.R = rotation_from_rpy(0.0, 0.0, yaw)
         self.t = 0.0
 
     def step(self, cmd: np.ndarray) -> None:
-        self.vel += (cmd - self.vel) * min(1.0, DT / 0.3)
+        self.vel += (cmd + self.wind - self.vel) * min(1.0, DT / 0.3)
         self.pos += self.vel * DT
         self.t += DT
 
@@ -299,3 +303,48 @@ def test_a_range_reading_off_the_roof_is_not_the_height(
     # The altitude above dp_n (0.0 m here) gives the height; the 22 m range would put it ~6 m off.
     assert np.linalg.norm(step.fix_ned_m[:2] - sc.truth[:2]) < 0.3
     assert step.height_m == pytest.approx(10.0 - 0.2, abs=0.5)
+
+
+def _down_to(sc: Scenario, height_m: float) -> None:
+    sc.run(3.0, until_done=False)
+    while sc.steps[-1].height_m > height_m:
+        sc.run(DT, until_done=False)
+
+
+def test_a_gust_in_the_last_stage_holds_the_height_until_back_over_the_pad(
+    renderer: CameraRenderer, world: World
+) -> None:
+    sc = Scenario(renderer, world, LandingConfig(), (0.0, 0.0, -2.0))
+    _down_to(sc, 0.28)  # the paper's last stage (0.3 m) used to descend whatever the error
+    sc.vehicle.vel[:2] = (1.5, 0.0)  # a gust carries it off
+    step = sc.run(DT, until_done=False)
+    assert step.velocity_ned_m_s[2] == 0.0
+    sc.run(0.5, until_done=False)
+    assert np.hypot(*(sc.vehicle.pos[:2] - sc.truth[:2])) > 0.2  # off the pad, still in the air
+    assert not sc.steps[-1].touchdown
+    last = sc.run(30.0)
+    assert last.touchdown
+    assert np.hypot(*(sc.vehicle.pos[:2] - sc.truth[:2])) < LandingConfig().final_gate_m
+    assert [e[2]["decision"] for e in sc.events(EventKind.LANDING_DECISION)] == ["touchdown"]
+
+
+def test_the_gate_looks_ahead_at_the_velocity(renderer: CameraRenderer, world: World) -> None:
+    sc = Scenario(renderer, world, LandingConfig(), (0.0, 0.0, -2.0))
+    _down_to(sc, 0.7)
+    assert sc.steps[-1].velocity_ned_m_s[2] > 0.0  # over the pad: descending
+    sc.vehicle.vel[:2] = (0.8, 0.0)  # still over it, but carried off at 0.8 m/s
+    step = sc.run(DT, until_done=False)
+    assert step.velocity_ned_m_s[2] == 0.0
+
+
+def test_wind_that_never_lets_it_settle_ends_in_a_landing_after_the_gate_timeout(
+    renderer: CameraRenderer, world: World
+) -> None:
+    sc = Scenario(renderer, world, LandingConfig(gate_timeout_s=3.0), (0.0, 0.0, -3.0))
+    sc.vehicle.wind[:2] = (0.4, 0.0)  # it settles 0.4 / kp = 0.5 m off the pad
+    last = sc.run(30.0)
+    assert last.touchdown
+    decisions = [e[2]["decision"] for e in sc.events(EventKind.LANDING_DECISION)]
+    assert decisions == ["gate_timeout", "touchdown"]
+    held = [s for s in sc.steps if s.velocity_ned_m_s[2] == 0.0 and s.height_m < 1.0]
+    assert len(held) * DT == pytest.approx(3.0, abs=0.2)
