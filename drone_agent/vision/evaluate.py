@@ -252,6 +252,11 @@ def main(argv: list[str] | None = None) -> int:
     )
     p.add_argument("--detector", choices=DETECTOR_NAMES, default="ssd")
     p.add_argument("--model", help="ONNX model for the SSD (default: the committed one)")
+    p.add_argument(
+        "--verifier",
+        help="ONNX model of the SSD's second stage, or 'none' for the network's own scores "
+        "(default: the committed one)",
+    )
     p.add_argument("--seed", type=int, default=0, help="held-out set seed")
     p.add_argument("--per-band", type=int, default=250, help="frames with a pad per height band")
     p.add_argument("--negatives", type=int, default=1000, help="frames without a pad")
@@ -281,6 +286,8 @@ def main(argv: list[str] | None = None) -> int:
         options["score_threshold"] = 0.05  # keep low scores for the precision/recall curve
         if args.model:
             options["model_path"] = args.model
+        if args.verifier:
+            options["verifier_path"] = None if args.verifier == "none" else args.verifier
     else:
         options["min_score"] = 0.0
     try:

@@ -124,6 +124,7 @@ def run_one(
     start_height_m: float = 10.0,
     dt: float = 0.05,
     max_s: float = 240.0,
+    noise: NoiseConfig | None = None,
 ) -> RunResult:
     m = world.marker("destination")
     m = dataclasses.replace(m, design=scn.design)
@@ -132,7 +133,7 @@ def run_one(
     true_cal = perturbed_calibration(calibration, np.random.default_rng([scn.seed, 1]))
     renderer = CameraRenderer(true_cal, world, effects=scn.effects, seed=scn.seed)
     rng = random.Random(scn.seed)
-    noise = NoiseConfig()
+    noise = noise or NoiseConfig()
     gps, lidar = Gps(noise, world, rng), RangeFinder(noise, world, rng)
     estimator = Estimator(noise, gps, rng)
     start = marker[:2] + np.array(scn.offset_ne_m)
@@ -303,7 +304,7 @@ def bench(
     with Progress(args.runs, label) as bar:
         for i in range(args.runs):
             scn = Scenario.draw(args.seed * 100_000 + i)
-            r = run_one(scn, world, calibration, detector, config)
+            r = run_one(scn, world, calibration, detector, config, noise=args.noise)
             results.append(r)
             state = "yes" if r.landed else ("gave up" if r.gave_up else "no")
             print(
@@ -342,6 +343,12 @@ def main(argv: list[str] | None = None) -> int:
         help="the guidance's proportional gains, 1/s (landing.kp)",
     )
     p.add_argument(
+        "--gps-drift-m",
+        type=float,
+        default=NoiseConfig().gps_drift_std_m,
+        help="the GPS's slow wander per axis (the simulator's gps_drift_std_m; 0.02 for RTK)",
+    )
+    p.add_argument(
         "--compare",
         action="store_true",
         help="also run every profile x filter on the same scenarios",
@@ -352,6 +359,9 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     if args.runs < 1:
         p.error("--runs must be at least 1")
+    if args.gps_drift_m < 0:
+        p.error("--gps-drift-m must not be negative")
+    args.noise = NoiseConfig(gps_drift_std_m=args.gps_drift_m)
     try:
         detector = make_detector(args.detector, lens=CameraCalibration.load().model)
     except (ValueError, FileNotFoundError) as exc:
@@ -374,6 +384,7 @@ def main(argv: list[str] | None = None) -> int:
         "filter": config.filter.value,
         "detector": detector.name,
         "kp": list(config.kp),
+        "gps_drift_m": args.gps_drift_m,
     }
     if args.compare:
         comparison = {}

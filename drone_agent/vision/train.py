@@ -341,33 +341,47 @@ def train(args: argparse.Namespace) -> dict[str, object]:
     return meta
 
 
-def main(argv: list[str] | None = None) -> None:
+def training_parser(
+    doc: str | None, frames: tuple[str, int], epochs: int, batch: int, out: Path
+) -> argparse.ArgumentParser:
+    """The options both trainers share (the SSD's and its verifier's)."""
     p = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+        description=doc, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--samples", type=int, default=16000, help="rendered training frames")
-    p.add_argument("--epochs", type=int, default=9)
-    p.add_argument("--batch", type=int, default=32)
+    p.add_argument(f"--{frames[0]}", type=int, default=frames[1], help="rendered training frames")
+    p.add_argument("--epochs", type=int, default=epochs)
+    p.add_argument("--batch", type=int, default=batch)
     p.add_argument("--lr", type=float, default=3e-3)
+    p.add_argument("--threads", type=int, default=2, help="torch threads")
+    p.add_argument("--no-bf16", dest="bf16", action="store_false", help="train in float32 (slower)")
+    p.add_argument("--cache-dir", default=str(CACHE_DIR))
+    p.add_argument("--out", default=str(out))
+    return p
+
+
+def parse_positive(
+    p: argparse.ArgumentParser, argv: list[str] | None, *names: str
+) -> argparse.Namespace:
+    args = p.parse_args(argv)
+    for name in names:
+        if getattr(args, name) < 1:
+            p.error(f"--{name.replace('_', '-')} must be at least 1")
+    return args
+
+
+def main(argv: list[str] | None = None) -> None:
+    p = training_parser(__doc__, ("samples", 16000), epochs=9, batch=32, out=DEFAULT_MODEL)
     p.add_argument("--weight-decay", type=float, default=1e-4)
     p.add_argument("--width", type=float, default=0.5, help="MobileNetV2 width multiplier")
-    p.add_argument("--threads", type=int, default=2, help="torch threads")
     p.add_argument(
         "--max-minutes", type=float, help="stop after this long, the schedule following the clock"
     )
     p.add_argument(
         "--init", help="start from this checkpoint (.pt, saved next to the data cache by a run)"
     )
-    p.add_argument("--no-bf16", dest="bf16", action="store_false", help="train in float32 (slower)")
-    p.add_argument("--cache-dir", default=str(CACHE_DIR))
-    p.add_argument("--out", default=str(DEFAULT_MODEL))
-    args = p.parse_args(argv)
-    for name in ("samples", "epochs", "batch", "threads"):
-        if getattr(args, name) < 1:
-            p.error(f"--{name.replace('_', '-')} must be at least 1")
-    meta = train(args)
-    print(json.dumps(meta))
+    args = parse_positive(p, argv, "samples", "epochs", "batch", "threads")
+    print(json.dumps(train(args)))
 
 
 if __name__ == "__main__":

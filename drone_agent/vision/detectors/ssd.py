@@ -1,18 +1,18 @@
-"""MobileNetV2-SSDLite H-pad detector on onnxruntime (no PyTorch at runtime).
+"""MobileNetV2-SSDLite H-pad detector on onnxruntime (no PyTorch at runtime), in two stages.
 
-The frame is squashed to the network's square input, scored on every anchor,
-decoded, and reduced by non-maximum suppression. The network also regresses
-the pad's centre point; ``refine`` then looks for the H itself inside each box
+Stage one: the frame is squashed to the network's square input, scored on
+every anchor, decoded and reduced by non-maximum suppression to the best
+``proposals`` boxes from a low score. Stage two (:mod:`drone_agent.vision.verifier`,
+``models/h_verifier.onnx``): a small CNN looks again at each proposal on a
+full-resolution crop and gives the probability that it is a pad, and a
+corrected box. ``refine`` then looks for the H itself inside each box
 (:func:`~drone_agent.vision.detectors.classical.find_h` on the crop at a
 scale where the H is ~100 px) and takes the H's area centroid when it is
-there, which is far more precise than a regression on a 300-pixel view.
-That H is also evidence: a box whose crop holds an H of the box's size is
-*verified*, and its score is raised (``1 - (1 - s)(1 - verified_weight)``), so
-that network proposals down to ``proposal_threshold`` that the H's shape
-confirms pass the operating threshold, while unconfirmed ones keep the
-network's score. Only the ``verify_top`` best proposals are checked.
-The model file is ``models/ssd_hpad.onnx`` with its ``.json`` metadata
-(anchors, input); see ``drone_agent/vision/MODEL.md``.
+there, far more precise than a regression on a 300-pixel view; a box whose
+crop shows no H outline keeps ``no_h_shape_factor`` of its probability (the
+look-alikes, ladders and crossed circles, are what the verifier lets by).
+``verifier_path=None`` scores with the network alone. Model files carry
+their ``.json`` metadata (anchors, input, crops); see ``drone_agent/vision/MODEL.md``.
 """
 
 from __future__ import annotations
@@ -29,6 +29,7 @@ from drone_agent.vision.anchors import AnchorSpec, decode, make_anchors
 from drone_agent.vision.detectors.base import Detection, Detector, check_frame
 from drone_agent.vision.detectors.classical import find_h, undistorted_centroid
 from drone_agent.vision.fisheye import FisheyeModel
+from drone_agent.vision.verifier import DEFAULT_VERIFIER_PATH, PadVerifier
 
 DEFAULT_MODEL_PATH = Path(__file__).resolve().parent.parent / "models" / "ssd_hpad.onnx"
 
@@ -45,9 +46,8 @@ class SsdDetector(Detector):
         refine: bool = True,
         max_detections: int = 10,
         lens: FisheyeModel | None = None,
-        proposal_threshold: float = 0.15,
-        verified_weight: float = 0.6,
-        verify_top: int = 3,
+        no_h_shape_factor: float = 0.7,
+        verifier_path: str | Path | None = DEFAULT_VERIFIER_PATH,
     ) -> None:
         path = Path(model_path)
         if not path.exists():
@@ -69,19 +69,16 @@ class SsdDetector(Detector):
         opts.graph_optimization_level = ort.GraphOptimizationLevel.ORT_ENABLE_ALL
         self.session = ort.InferenceSession(str(path), opts, providers=["CPUExecutionProvider"])
         self.score_threshold = score_threshold
-        self.verified_weight = verified_weight if refine else 0.0
-        self.verify_top = verify_top
-        # The network's own cut: lower when verification can lift a proposal over the threshold.
+        self.no_h_shape_factor = no_h_shape_factor if refine else 1.0
+        self.verifier = PadVerifier(verifier_path, threads) if verifier_path is not None else None
+        # The network's own cut: the verifier re-scores from far lower (as it was trained).
         self.proposal_threshold = (
-            proposal_threshold if self.verified_weight > 0 else score_threshold
+            self.verifier.proposal_threshold if self.verifier is not None else score_threshold
         )
         self.nms_iou = nms_iou
         self.refine = refine
         self.lens = lens  # when given, refined centres are taken on the undistorted plane
         self.max_detections = max_detections
-        # Logit threshold: skip the sigmoid on the thousands of background anchors.
-        t = self.proposal_threshold
-        self._logit_threshold = math.log(t / (1.0 - t)) if 0 < t < 1 else -math.inf
 
     def raw(self, image_bgr: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Network outputs for a frame: logits (N,) and regressions (N, 6)."""
@@ -91,40 +88,71 @@ class SsdDetector(Detector):
         scores, deltas = self.session.run(None, {"image": blob})
         return scores[0], deltas[0]
 
-    def detect(self, image_bgr: np.ndarray) -> list[Detection]:
-        check_frame(image_bgr)
+    def proposals(
+        self, image_bgr: np.ndarray, threshold: float, top: int
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The network's ``top`` best boxes (K, 4), centres (K, 2), pixels, and scores (K,) after NMS."""
         h, w = image_bgr.shape[:2]
         logits, deltas = self.raw(image_bgr)
-        keep = np.flatnonzero(logits > self._logit_threshold)
+        t = threshold
+        logit_cut = math.log(t / (1.0 - t)) if 0 < t < 1 else -math.inf
+        # Skip the sigmoid on the thousands of background anchors.
+        keep = np.flatnonzero(logits > logit_cut)
         if len(keep) == 0:
-            return []
-        scores = 1.0 / (1.0 + np.exp(-logits[keep]))
+            return np.zeros((0, 4)), np.zeros((0, 2)), np.zeros(0)
+        scores = 1.0 / (1.0 + np.exp(-logits[keep].astype(np.float64)))
         boxes, centers = decode(self.anchors[keep], deltas[keep])
-        scale = np.array([w, h, w, h], np.float32)
+        scale = np.array([w, h, w, h], np.float64)
         boxes_px = boxes * scale
         centers_px = centers * scale[:2]  # labels were pixel / size, as the boxes
         rects = [
             [float(b[0]), float(b[1]), float(b[2] - b[0]), float(b[3] - b[1])] for b in boxes_px
         ]
-        order = cv2.dnn.NMSBoxes(
-            rects, scores.astype(float).tolist(), self.proposal_threshold, self.nms_iou
-        )
+        order = np.asarray(
+            cv2.dnn.NMSBoxes(rects, scores.tolist(), threshold, self.nms_iou), np.int64
+        ).reshape(-1)[:top]
+        return boxes_px[order], centers_px[order], scores[order]
+
+    def detect(self, image_bgr: np.ndarray) -> list[Detection]:
+        check_frame(image_bgr)
+        h, w = image_bgr.shape[:2]
+        top = self.verifier.proposals if self.verifier is not None else self.max_detections
+        boxes_px, centers_px, scores = self.proposals(image_bgr, self.proposal_threshold, top)
+        if self.verifier is not None and len(scores):
+            scores, boxes_px = self.verifier.score(image_bgr, boxes_px)
         gray = cv2.cvtColor(image_bgr, cv2.COLOR_BGR2GRAY) if self.refine else None
         out = []
-        for rank, i in enumerate(np.asarray(order).reshape(-1)[: self.max_detections]):
-            x0, y0, x1, y1 = (float(v) for v in boxes_px[i])
+        for k in np.flatnonzero(scores >= self.score_threshold):
+            x0, y0, x1, y1 = (float(v) for v in boxes_px[k])
             box = (max(0.0, x0), max(0.0, y0), min(w - 1.0, x1), min(h - 1.0, y1))
-            center = (float(centers_px[i][0]), float(centers_px[i][1]))
-            score = float(scores[i])
-            if gray is not None and rank < max(self.verify_top, 1):
-                refined = refine_center(gray, box, center, self.lens)
-                if refined is not None:
-                    center = refined
-                    score = 1.0 - (1.0 - score) * (1.0 - self.verified_weight)
+            center = (float(centers_px[k][0]), float(centers_px[k][1]))
+            score = float(scores[k])
+            refined = refine_center(gray, box, center, self.lens) if gray is not None else None
+            if refined is not None:
+                center = refined
+            elif self.verifier is not None:
+                score *= self.no_h_shape_factor  # the H's outline is evidence the crop lacks
             if score >= self.score_threshold:
                 out.append(Detection(box_px=box, center_px=center, score=score))
         out.sort(key=lambda d: -d.score)
-        return out
+        return _suppress(out, self.nms_iou)[: self.max_detections]
+
+
+def _suppress(detections: list[Detection], iou: float) -> list[Detection]:
+    """NMS again on the verified boxes (two proposals can become one pad's box)."""
+    kept: list[Detection] = []
+    for d in detections:
+        if all(_iou(d.box_px, k.box_px) < iou for k in kept):
+            kept.append(d)
+    return kept
+
+
+def _iou(a: tuple[float, ...], b: tuple[float, ...]) -> float:
+    ix = max(0.0, min(a[2], b[2]) - max(a[0], b[0]))
+    iy = max(0.0, min(a[3], b[3]) - max(a[1], b[1]))
+    inter = ix * iy
+    union = (a[2] - a[0]) * (a[3] - a[1]) + (b[2] - b[0]) * (b[3] - b[1]) - inter
+    return inter / union if union > 0 else 0.0
 
 
 def refine_center(

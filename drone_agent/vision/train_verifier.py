@@ -1,0 +1,305 @@
+"""Train the SSD's second stage (:mod:`drone_agent.vision.verifier`) and export it to ONNX.
+
+    nice -n 10 python -m drone_agent.vision.train_verifier --seed 0
+
+Steps: render ``--frames`` labelled training frames with :class:`SceneSampler`
+(the ``train`` split, texture pools of seed ``seed + 1``, so other grounds
+and pads than the SSD was trained on), run the committed SSD on each and
+keep its ``PROPOSALS`` best boxes, add jittered copies of the true boxes and
+a few random ones, label every box by its IoU with the pads (≥ 0.5 a pad,
+< 0.35 not, between: box regression only), cut the crops the runtime cuts
+(:func:`~drone_agent.vision.verifier.crops`), cache them under
+``data/vision/``, then train a small CNN (binary cross-entropy on the label,
+smooth L1 on the box) with flips and quarter turns, and export
+``models/h_verifier.onnx`` and its metadata JSON. Needs the ``train`` extra.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import multiprocessing
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+import torch.nn.functional as F  # noqa: N812
+from torch import nn
+
+from drone_agent.vision.anchors import iou_matrix
+from drone_agent.vision.dataset import SceneSampler
+from drone_agent.vision.detectors.ssd import SsdDetector
+from drone_agent.vision.fisheye import CameraCalibration
+from drone_agent.vision.progress import Progress
+from drone_agent.vision.train import parse_positive, training_parser
+from drone_agent.vision.verifier import (
+    BOX_SCALE,
+    CROP_CONTEXT,
+    CROP_SIZE,
+    DEFAULT_VERIFIER_PATH,
+    REST_BOX,
+    crop_windows,
+    crops,
+    encode_boxes,
+)
+
+PROPOSALS = 10  # the SSD's best boxes per frame the runtime verifies
+PROPOSAL_THRESHOLD = 0.01
+POS_IOU, NEG_IOU = 0.5, 0.35
+
+
+def _conv(cin: int, cout: int, stride: int = 1) -> nn.Sequential:
+    return nn.Sequential(
+        nn.Conv2d(cin, cout, 3, stride, 1, bias=False), nn.BatchNorm2d(cout), nn.ReLU(inplace=True)
+    )
+
+
+class VerifierNet(nn.Module):
+    """48 × 48 BGR crop → a logit of "H pad" and the pad's box in the crop (4)."""
+
+    def __init__(self, width: int = 16) -> None:
+        super().__init__()
+        w = width
+        self.features = nn.Sequential(
+            _conv(3, w),
+            _conv(w, 2 * w, 2),
+            _conv(2 * w, 2 * w),
+            _conv(2 * w, 4 * w, 2),
+            _conv(4 * w, 4 * w),
+            _conv(4 * w, 8 * w, 2),
+            _conv(8 * w, 8 * w),
+        )
+        self.head = nn.Linear(8 * w, 5)
+
+    def forward(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        y = self.head(self.features(x).mean(dim=(2, 3)))
+        return y[:, 0], y[:, 1:]
+
+
+def _frame_boxes(
+    rng: np.random.Generator, proposals: np.ndarray, truth: np.ndarray, size: tuple[int, int]
+) -> np.ndarray:
+    """The boxes to learn from in one frame: the SSD's, jittered true ones, random ones."""
+    out = [proposals.reshape(-1, 4)]
+    for b in truth:
+        w, h = b[2] - b[0], b[3] - b[1]
+        for _ in range(3):
+            cx = (b[0] + b[2]) / 2 + rng.normal(0, 0.12) * w
+            cy = (b[1] + b[3]) / 2 + rng.normal(0, 0.12) * h
+            s = math.exp(rng.normal(0, 0.2))
+            out.append(np.array([[cx - s * w / 2, cy - s * h / 2, cx + s * w / 2, cy + s * h / 2]]))
+    for _ in range(2):
+        side = math.exp(rng.uniform(math.log(12), math.log(300)))
+        cx, cy = rng.uniform(0, size[0]), rng.uniform(0, size[1])
+        out.append(np.array([[cx - side / 2, cy - side / 2, cx + side / 2, cy + side / 2]]))
+    return np.concatenate(out)
+
+
+def _render_chunk(job: tuple[int, int, int]) -> dict[str, np.ndarray]:
+    seed, start, n = job
+    sampler = SceneSampler(CameraCalibration.load(), seed=seed + 1, split="train")
+    ssd = SsdDetector(threads=1, refine=False)
+    all_crops, labels, targets, has_target = [], [], [], []
+    for i in range(start, start + n):
+        s = sampler.sample(i)
+        rng = np.random.default_rng([seed, 5, i])
+        proposals, _, _ = ssd.proposals(s.image, PROPOSAL_THRESHOLD, PROPOSALS)
+        h, w = s.image.shape[:2]
+        boxes = _frame_boxes(rng, proposals, s.boxes, (w, h))
+        label = np.zeros(len(boxes), np.int8)
+        target = np.zeros((len(boxes), 4), np.float32)
+        regress = np.zeros(len(boxes), bool)
+        if len(s.boxes):
+            iou = iou_matrix(boxes, s.boxes.astype(np.float64))
+            best = iou.max(axis=1)
+            label[best >= POS_IOU] = 1
+            label[(best >= NEG_IOU) & (best < POS_IOU)] = -1
+            regress = best >= NEG_IOU
+            target = encode_boxes(crop_windows(boxes), s.boxes[iou.argmax(axis=1)]).astype(
+                np.float32
+            )
+        if len(s.ignore):  # pads cut by the border: neither a pad nor not one
+            near = iou_matrix(boxes, s.ignore.astype(np.float64)).max(axis=1) >= 0.3
+            label[near & (label == 0)] = -1
+        all_crops.append(crops(s.image, boxes))
+        labels.append(label)
+        targets.append(target)
+        has_target.append(regress)
+    return {
+        "crops": np.concatenate(all_crops),
+        "labels": np.concatenate(labels),
+        "targets": np.concatenate(targets),
+        "regress": np.concatenate(has_target),
+    }
+
+
+CHUNK = 1000  # frames per cache file: asking for more frames renders only the new ones
+
+
+def build_dataset(seed: int, frames: int, workers: int, cache_dir: Path) -> dict[str, np.ndarray]:
+    todo = [
+        k
+        for k in range(math.ceil(frames / CHUNK))
+        if not _chunk_path(cache_dir, seed, k, frames).exists()
+    ]
+    jobs = [
+        (seed, start, min(100, frames - start, (k + 1) * CHUNK - start))
+        for k in todo
+        for start in range(k * CHUNK, min(frames, (k + 1) * CHUNK), 100)
+    ]
+    if jobs:
+        parts: dict[int, list[dict[str, np.ndarray]]] = {k: [] for k in todo}
+        with (
+            Progress(sum(j[2] for j in jobs), "render + propose") as bar,
+            multiprocessing.get_context("spawn").Pool(workers) as pool,
+        ):
+            for job, part in zip(jobs, pool.imap(_render_chunk, jobs), strict=True):
+                k = job[1] // CHUNK
+                parts[k].append(part)
+                bar.update(job[2])
+                if len(parts[k]) == _jobs_in(k, frames):  # the chunk is complete: cache it
+                    cache_dir.mkdir(parents=True, exist_ok=True)
+                    np.savez(
+                        _chunk_path(cache_dir, seed, k, frames),
+                        **{key: np.concatenate([p[key] for p in parts[k]]) for key in part},
+                    )
+                    parts[k] = []
+    chunks = []
+    for k in range(math.ceil(frames / CHUNK)):
+        with np.load(_chunk_path(cache_dir, seed, k, frames)) as z:
+            chunks.append({key: z[key] for key in z.files})
+    return {key: np.concatenate([c[key] for c in chunks]) for key in chunks[0]}
+
+
+def _jobs_in(k: int, frames: int) -> int:
+    return math.ceil((min(frames, (k + 1) * CHUNK) - k * CHUNK) / 100)
+
+
+def _chunk_path(cache_dir: Path, seed: int, k: int, frames: int) -> Path:
+    n = min(CHUNK, frames - k * CHUNK)
+    return cache_dir / f"verifier-seed{seed}-chunk{k}-n{n}-c{CROP_SIZE}.npz"
+
+
+def _augment(
+    x: torch.Tensor, t: torch.Tensor, gen: torch.Generator
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """Flips and quarter turns of a batch of crops (B, 3, S, S) and their box targets (B, 4).
+
+    Box corners are moved in the crop's unit square: targets are decoded, turned, re-encoded.
+    """
+    rest = torch.tensor(REST_BOX, dtype=t.dtype)
+    b = t * BOX_SCALE + rest  # x0, y0, x1, y1 in [0, 1] of the crop
+    if torch.rand(1, generator=gen).item() < 0.5:
+        x = x.flip(3)
+        b = torch.stack([1 - b[:, 2], b[:, 1], 1 - b[:, 0], b[:, 3]], 1)
+    if torch.rand(1, generator=gen).item() < 0.5:
+        x = x.flip(2)
+        b = torch.stack([b[:, 0], 1 - b[:, 3], b[:, 2], 1 - b[:, 1]], 1)
+    if torch.rand(1, generator=gen).item() < 0.5:  # transpose: x <-> y
+        x = x.transpose(2, 3)
+        b = b[:, [1, 0, 3, 2]]
+    gain = 0.6 + 0.8 * torch.rand(x.shape[0], 1, 1, 1, generator=gen)
+    x = (x * gain).clamp_(0, 1)
+    return x, (b - rest) / BOX_SCALE
+
+
+def train(args: argparse.Namespace) -> dict[str, object]:
+    torch.manual_seed(args.seed)
+    torch.set_num_threads(args.threads)
+    t0 = time.monotonic()
+    data = build_dataset(args.seed, args.frames, args.workers, Path(args.cache_dir))
+    render_s = time.monotonic() - t0
+    x_all = torch.from_numpy(data["crops"])  # (N, S, S, 3) uint8
+    y_all = torch.from_numpy(data["labels"].astype(np.int64))
+    t_all = torch.from_numpy(data["targets"])
+    r_all = torch.from_numpy(data["regress"])
+    n = len(y_all)
+    model = VerifierNet(args.width)
+    opt = torch.optim.AdamW(model.parameters(), lr=args.lr, weight_decay=1e-4)
+    steps_per_epoch = math.ceil(n / args.batch)
+    total = steps_per_epoch * args.epochs
+    gen = torch.Generator().manual_seed(args.seed)
+    history: list[tuple[float, float]] = []
+    step = 0
+    t1 = time.monotonic()
+    with Progress(total, "train verifier") as bar:
+        for epoch in range(args.epochs):
+            model.train()
+            for idx in torch.randperm(n, generator=gen).split(args.batch):
+                frac = step / total
+                lr = args.lr * min(1.0, (step + 1) / 200) * 0.5 * (1 + math.cos(math.pi * frac))
+                for g in opt.param_groups:
+                    g["lr"] = lr
+                x = x_all[idx].permute(0, 3, 1, 2).float().div_(255.0)
+                x, tgt = _augment(x, t_all[idx], gen)
+                y, reg = y_all[idx], r_all[idx]
+                with torch.autocast("cpu", dtype=torch.bfloat16, enabled=args.bf16):
+                    logit, delta = model(x.contiguous(memory_format=torch.channels_last))
+                logit, delta = logit.float(), delta.float()
+                valid = y >= 0
+                cls = F.binary_cross_entropy_with_logits(logit[valid], y[valid].float())
+                box = (
+                    F.smooth_l1_loss(delta[reg], tgt[reg], beta=0.1)
+                    if bool(reg.any())
+                    else logit.sum() * 0.0
+                )
+                loss = cls + box
+                opt.zero_grad(set_to_none=True)
+                loss.backward()
+                opt.step()
+                step += 1
+                history.append((cls.item(), box.item()))
+                recent = np.mean(history[-100:], axis=0)
+                bar.update(1, epoch=epoch + 1, cls=recent[0], box=recent[1])
+    train_s = time.monotonic() - t1
+    model.eval()
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    torch.onnx.export(
+        model,
+        (torch.zeros(1, 3, CROP_SIZE, CROP_SIZE),),
+        str(out),
+        input_names=["crops"],
+        output_names=["logits", "boxes"],
+        dynamic_axes={"crops": {0: "n"}, "logits": {0: "n"}, "boxes": {0: "n"}},
+        opset_version=17,
+        dynamo=False,
+    )
+    last = np.mean(history[-200:], axis=0)
+    meta = {
+        "crop_size": CROP_SIZE,
+        "crop_context": CROP_CONTEXT,
+        "input": "BGR crops, uint8 / 255, NCHW (drone_agent.vision.verifier.crops)",
+        "proposals": PROPOSALS,
+        "proposal_threshold": PROPOSAL_THRESHOLD,
+        "width": args.width,
+        "seed": args.seed,
+        "frames": args.frames,
+        "crops": int(n),
+        "positives": int((y_all == 1).sum()),
+        "negatives": int((y_all == 0).sum()),
+        "epochs": args.epochs,
+        "batch": args.batch,
+        "lr": args.lr,
+        "bf16": args.bf16,
+        "render_minutes": round(render_s / 60, 1),
+        "train_minutes": round(train_s / 60, 1),
+        "final_loss": {"cls": round(float(last[0]), 4), "box": round(float(last[1]), 4)},
+        "torch": torch.__version__,
+    }
+    out.with_suffix(".json").write_text(json.dumps(meta, indent=2) + "\n")
+    return meta
+
+
+def main(argv: list[str] | None = None) -> None:
+    p = training_parser(__doc__, ("frames", 16000), epochs=10, batch=256, out=DEFAULT_VERIFIER_PATH)
+    p.add_argument("--width", type=int, default=16, help="channels of the first layer")
+    p.add_argument("--workers", type=int, default=2, help="processes rendering frames")
+    args = parse_positive(p, argv, "frames", "epochs", "batch", "threads", "workers", "width")
+    print(json.dumps(train(args)))
+
+
+if __name__ == "__main__":
+    main()
