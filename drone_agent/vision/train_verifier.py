@@ -294,7 +294,7 @@ def train(args: argparse.Namespace) -> dict[str, object]:
 
 
 def main(argv: list[str] | None = None) -> None:
-    p = training_parser(__doc__, ("frames", 16000), epochs=10, batch=256, out=DEFAULT_VERIFIER_PATH)
+    p = training_parser(__doc__, ("frames", 16000), epochs=5, batch=256, out=DEFAULT_VERIFIER_PATH)
     p.add_argument("--width", type=int, default=16, help="channels of the first layer")
     p.add_argument("--workers", type=int, default=2, help="processes rendering frames")
     args = parse_positive(p, argv, "frames", "epochs", "batch", "threads", "workers", "width")

@@ -32,6 +32,7 @@ from drone_agent.vision.fisheye import FisheyeModel
 from drone_agent.vision.verifier import DEFAULT_VERIFIER_PATH, PadVerifier
 
 DEFAULT_MODEL_PATH = Path(__file__).resolve().parent.parent / "models" / "ssd_hpad.onnx"
+PRE_NMS_TOP = 200  # anchors that go into non-maximum suppression, best first
 
 
 class SsdDetector(Detector):
@@ -98,6 +99,8 @@ class SsdDetector(Detector):
         logit_cut = math.log(t / (1.0 - t)) if 0 < t < 1 else -math.inf
         # Skip the sigmoid on the thousands of background anchors.
         keep = np.flatnonzero(logits > logit_cut)
+        if len(keep) > PRE_NMS_TOP:  # from a low score thousands pass: NMS only the best
+            keep = keep[np.argpartition(-logits[keep], PRE_NMS_TOP)[:PRE_NMS_TOP]]
         if len(keep) == 0:
             return np.zeros((0, 4)), np.zeros((0, 2)), np.zeros(0)
         scores = 1.0 / (1.0 + np.exp(-logits[keep].astype(np.float64)))
