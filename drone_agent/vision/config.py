@@ -62,7 +62,10 @@ class LandingConfig(BaseModel):
     )
 
     # -- guidance v = R(psi) (Kp e + Kd de/dt), gains per body axis (forward, right)
-    kp: tuple[Gain, Gain] = Field((0.8, 0.8), description="proportional gains, 1/s")
+    kp: tuple[Gain, Gain] = Field(
+        (1.2, 1.2),
+        description="proportional gains, 1/s (1.2 beat 0.8 in the landing bench: gusts)",
+    )
     kd: tuple[Gain, Gain] = Field(
         (0.15, 0.15), description="derivative gains (on the relative velocity), dimensionless"
     )
