@@ -48,13 +48,13 @@ def crops(image_bgr: np.ndarray, boxes: np.ndarray) -> np.ndarray:
             if window.size == 0:  # wholly outside the frame: nothing to see
                 out[k] = 0
                 continue
-            top, left = max(0, -y0), max(0, -x0)
+            pad_top, pad_left = max(0, -y0), max(0, -x0)
             window = cv2.copyMakeBorder(
                 window,
-                top,
-                n - window.shape[0] - top,
-                left,
-                n - window.shape[1] - left,
+                pad_top,
+                n - window.shape[0] - pad_top,
+                pad_left,
+                n - window.shape[1] - pad_left,
                 cv2.BORDER_REPLICATE,
             )
         area = n > CROP_SIZE  # shrinking: average, so thin strokes survive as in the SSD's input

@@ -25,7 +25,7 @@ import cv2
 import numpy as np
 import onnxruntime as ort
 
-from drone_agent.vision.anchors import AnchorSpec, decode, make_anchors
+from drone_agent.vision.anchors import AnchorSpec, decode, iou_matrix, make_anchors
 from drone_agent.vision.detectors.base import Detection, Detector, check_frame
 from drone_agent.vision.detectors.classical import find_h, undistorted_centroid
 from drone_agent.vision.fisheye import FisheyeModel
@@ -142,20 +142,15 @@ class SsdDetector(Detector):
 
 
 def _suppress(detections: list[Detection], iou: float) -> list[Detection]:
-    """NMS again on the verified boxes (two proposals can become one pad's box)."""
-    kept: list[Detection] = []
-    for d in detections:
-        if all(_iou(d.box_px, k.box_px) < iou for k in kept):
-            kept.append(d)
-    return kept
-
-
-def _iou(a: tuple[float, ...], b: tuple[float, ...]) -> float:
-    ix = max(0.0, min(a[2], b[2]) - max(a[0], b[0]))
-    iy = max(0.0, min(a[3], b[3]) - max(a[1], b[1]))
-    inter = ix * iy
-    union = (a[2] - a[0]) * (a[3] - a[1]) + (b[2] - b[0]) * (b[3] - b[1]) - inter
-    return inter / union if union > 0 else 0.0
+    """NMS again on the verified boxes (two proposals can become one pad's box), best first."""
+    if not detections:
+        return []
+    overlap = iou_matrix(*(np.array([d.box_px for d in detections], np.float64),) * 2)
+    kept: list[int] = []
+    for i in range(len(detections)):
+        if all(overlap[i, k] < iou for k in kept):
+            kept.append(i)
+    return [detections[i] for i in kept]
 
 
 def refine_center(
