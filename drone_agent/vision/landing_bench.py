@@ -14,14 +14,18 @@ finder) steers; no MAVLink. Faster than real time.
 Figures: touchdown error (true centre of mass to true marker, horizontal);
 the paper's RMSE (each run's marker estimates L during the descent against the
 mean of its estimates between 0 and 0.5 m height, then averaged over runs) as
-the paper computes it, which also counts the GPS drift of the navigation frame
-during the descent, and the same with that drift taken out; the RMSE of L
-against the true marker as the navigation frame sees it (true marker + the GPS
-drift at that moment: the frame the guidance steers in); the per-frame
-GeoLocation error (each fix against the marker where the navigation frame put
-it at that instant: the vision alone); the detection rate (frames with the
-pad in view in which it was found); time to land. Figure 7 of the paper
-(per-frame estimate error against height) goes to a PNG. The last line is JSON.
+the paper computes it, which also counts how the navigation frame (the EKF's
+position: GPS drift and noise) moved during the descent, and the same with the
+navigation error taken out; the RMSE of L against the true marker in the
+navigation frame of that instant (true marker + the navigation error: the frame
+the guidance steers in, so that L − vehicle is what the guidance flies on); the
+per-frame GeoLocation error (each fix against the same reference: the vision
+alone); both per band of height; the detection rate (frames with the pad in
+view in which it was found); time to land. A run whose marker is never found
+(or is lost for good) ends as the agent's would: a position landing on the
+estimate near dp_n, or on dp_n, flown to the ground (``runs_gave_up``).
+Figure 7 of the paper (per-frame estimate error against height) goes to a
+PNG. The last line is JSON.
 """
 
 from __future__ import annotations
@@ -38,6 +42,7 @@ from pathlib import Path
 
 import numpy as np
 
+from drone_agent.config import FlightSettings
 from drone_agent.sim.camera import CameraEffects, CameraRenderer, perturbed_calibration
 from drone_agent.sim.physics import AirframeConfig, ControlLimits, Multicopter, Setpoint
 from drone_agent.sim.rotation import quat_to_mat
@@ -58,6 +63,7 @@ DESIGNS = (
     "h_circle_inverse",
     "h_bare_border",
 )
+PX4_LAND_SPEED_M_S = 0.7  # MPC_LAND_SPEED: Land mode's descent near the ground
 DEFAULT_FIGURE = Path("benchmarks") / "out" / "landing_fig7.png"
 
 
@@ -104,11 +110,13 @@ class RunResult:
     time_to_land_s: float
     detection_rate: float
     paper_rmse_m: float
-    paper_rmse_drift_free_m: float
+    paper_rmse_nav_free_m: float
     true_rmse_m: float
     fix_true_rmse_m: float
-    heights: list[float] = field(default_factory=list)
+    heights: list[float] = field(default_factory=list)  # of the frames the pad was found in
     fix_errors: list[float] = field(default_factory=list)
+    estimate_heights: list[float] = field(default_factory=list)  # every step of the descent
+    estimate_errors: list[float] = field(default_factory=list)  # L against the true marker
 
 
 def _rmse(values: np.ndarray) -> float:
@@ -161,11 +169,12 @@ def run_one(
         ):
             break
     # The agent only knows dp_n (the marker's surveyed point): its guess, in the navigation frame.
-    lander = PrecisionLander(config, calibration, marker + np.array(gps.drift_ned_m))
+    lander_guess = marker + np.array(gps.drift_ned_m)
+    lander = PrecisionLander(config, calibration, lander_guess)
     t0 = t
     in_view = found = 0
-    # height, this frame's fix, the estimate L, the GPS drift, the navigation error (estimate - truth)
-    log: list[tuple[float, np.ndarray | None, np.ndarray, np.ndarray, np.ndarray]] = []
+    # height, this frame's fix, the estimate L, the navigation error (EKF position - truth)
+    log: list[tuple[float, np.ndarray | None, np.ndarray, np.ndarray]] = []
     landed = gave_up = False
     while t - t0 < max_s:
         state = mc.state
@@ -189,17 +198,11 @@ def run_one(
         if step.estimate_ned_m is not None and step.height_m is not None:
             fix = step.fix_ned_m[:2] if step.fix_ned_m is not None else None
             nav_error = np.array(est.position_ned_m[:2]) - np.array(state.position_ned_m[:2])
-            log.append(
-                (
-                    step.height_m,
-                    fix,
-                    step.estimate_ned_m[:2],
-                    np.array(gps.drift_ned_m[:2]),
-                    nav_error,
-                )
-            )
+            log.append((step.height_m, fix, step.estimate_ned_m[:2], nav_error))
         if step.give_up:
             gave_up = True
+            target = _position_landing_target(step.estimate_ned_m, lander_guess)
+            t, landed = _position_landing(mc, gps, estimator, target, t, t0 + max_s, dt)
             break
         vn, ve, vd = (float(v) for v in step.velocity_ned_m_s)
         mc.setpoint = Setpoint.velocity(vn, ve, vd, yaw_rad=step.yaw_rad)
@@ -216,8 +219,7 @@ def run_one(
     # L (Algorithm 1: held when unseen) at every step; per-frame fixes where the pad was found.
     heights = np.array([e[0] for e in log])
     es = np.array([e[2] for e in log]).reshape(-1, 2)
-    drift = np.array([e[3] for e in log]).reshape(-1, 2)
-    nav = np.array([e[4] for e in log]).reshape(-1, 2)
+    nav = np.array([e[3] for e in log]).reshape(-1, 2)
     seen = np.array([e[1] is not None for e in log], bool)
     fx = np.array([e[1] for e in log if e[1] is not None]).reshape(-1, 2)
     descent = heights <= start_height_m + 0.5
@@ -227,9 +229,10 @@ def run_one(
         """RMSE of the descent's estimates about the mean of those between 0 and 0.5 m height."""
         return _rmse(values[descent] - values[near].mean(axis=0)) if near.any() else float("nan")
 
-    # Fixes are the vision alone against the marker where the navigation frame put it at that
-    # instant; the estimate is against the marker where the slow GPS drift put it.
+    # Fixes and the estimate against the marker where the navigation frame put it at that instant
+    # (an EKF position off by d puts everything it sees off by d too): the vision and the filter.
     fix_errors = fx - (marker[:2] + nav[seen])
+    estimate_errors = (es - marker[:2] - nav)[descent]
     return RunResult(
         scenario=scn,
         landed=landed,
@@ -239,12 +242,59 @@ def run_one(
         time_to_land_s=t - t0,
         detection_rate=found / in_view if in_view else 0.0,
         paper_rmse_m=paper(es),
-        paper_rmse_drift_free_m=paper(es - drift),
-        true_rmse_m=_rmse((es - marker[:2] - drift)[descent]),
+        paper_rmse_nav_free_m=paper(es - nav),
+        true_rmse_m=_rmse(estimate_errors),
         fix_true_rmse_m=_rmse(fix_errors[descent[seen]]),
         heights=heights[seen].tolist(),
         fix_errors=np.hypot(*fix_errors.T).tolist() if len(fx) else [],
+        estimate_heights=heights[descent].tolist(),
+        estimate_errors=np.hypot(*estimate_errors.T).tolist() if len(estimate_errors) else [],
     )
+
+
+def _position_landing_target(estimate: np.ndarray | None, dp_n: np.ndarray) -> np.ndarray:
+    """Where the agent's position landing goes (PositionLandingPhase): the estimate near dp_n, else dp_n."""
+    radius = FlightSettings().position_land_estimate_radius_m
+    if estimate is not None and math.hypot(*(estimate[:2] - dp_n[:2])) <= radius:
+        return estimate[:2]
+    return dp_n[:2]
+
+
+def _position_landing(
+    mc: Multicopter,
+    gps: Gps,
+    estimator: Estimator,
+    target_ne: np.ndarray,
+    t: float,
+    until_s: float,
+    dt: float,
+) -> tuple[float, bool]:
+    """The fallback flown to the ground: settle over the target, then PX4's Land at MPC_LAND_SPEED.
+
+    PX4 flies its EKF frame, so the target (in that frame) is chased through the navigation error
+    of each step. Returns the time and whether the vehicle touched down.
+    """
+    settle = FlightSettings().settle_speed_m_s
+    hold_down_m = mc.state.position_ned_m[2]
+    descending = False
+    while t < until_s:
+        state = mc.state
+        gps.read(state, dt)
+        est = estimator.update(state, dt)
+        nav = np.array(est.position_ned_m[:2]) - np.array(state.position_ned_m[:2])
+        n, e = (float(v) for v in target_ne - nav)
+        if not descending:
+            off = math.hypot(n - state.position_ned_m[0], e - state.position_ned_m[1])
+            descending = off < 0.5 and math.hypot(*state.velocity_ned_m_s[:2]) < settle
+        mc.setpoint = Setpoint(
+            position_ned_m=(n, e, math.nan if descending else hold_down_m),
+            velocity_ned_m_s=(math.nan, math.nan, PX4_LAND_SPEED_M_S if descending else math.nan),
+        )
+        state = mc.step(dt)
+        t += dt
+        if state.on_ground:
+            return t, True
+    return t, False
 
 
 def summarize(results: list[RunResult]) -> dict[str, float | int]:
@@ -262,12 +312,47 @@ def summarize(results: list[RunResult]) -> dict[str, float | int]:
         "touchdown_error_p95_m": round(float(np.percentile(errs, 95)), 4),
         "touchdown_error_max_m": round(float(errs.max()), 4),
         "paper_rmse_m": mean("paper_rmse_m"),
-        "paper_rmse_drift_free_m": mean("paper_rmse_drift_free_m"),
+        "paper_rmse_nav_free_m": mean("paper_rmse_nav_free_m"),
         "true_rmse_m": mean("true_rmse_m"),
         "per_frame_true_rmse_m": mean("fix_true_rmse_m"),
         "detection_rate": mean("detection_rate"),
         "time_to_land_mean_s": mean("time_to_land_s"),
     }
+
+
+HEIGHT_BANDS_M = ((0.0, 0.5), (0.5, 1.0), (1.0, 3.0), (3.0, 6.0), (6.0, 11.0))
+
+
+def height_bands(results: list[RunResult]) -> list[dict[str, float | int | None]]:
+    """RMSE of the estimate L and of the per-frame fixes per band of height, over all runs' steps.
+
+    A band with no step (or no fix: below the blind height) has ``None`` for its RMSE.
+    """
+
+    def band_rmse(h: list[float], e: list[float], lo: float, hi: float) -> tuple[float | None, int]:
+        x = np.asarray(e)[(np.asarray(h) >= lo) & (np.asarray(h) < hi)] if h else np.zeros(0)
+        return (round(float(np.sqrt(np.mean(x**2))), 4) if len(x) else None), len(x)
+
+    estimates = (
+        [v for r in results for v in r.estimate_heights],
+        [v for r in results for v in r.estimate_errors],
+    )
+    fixes = ([v for r in results for v in r.heights], [v for r in results for v in r.fix_errors])
+    out: list[dict[str, float | int | None]] = []
+    for lo, hi in HEIGHT_BANDS_M:
+        est, n = band_rmse(*estimates, lo, hi)
+        fix, n_fix = band_rmse(*fixes, lo, hi)
+        out.append(
+            {
+                "from_m": lo,
+                "to_m": hi,
+                "estimate_rmse_m": est,
+                "fix_rmse_m": fix,
+                "steps": n,
+                "fixes": n_fix,
+            }
+        )
+    return out
 
 
 def figure7(results: list[RunResult], path: Path, title: str) -> None:
@@ -316,7 +401,31 @@ def bench(
     summary = summarize(results)
     for k, v in summary.items():
         print(f"  {k:>24}: {v}")
+    print(
+        f"  {'height m':>10} {'estimate rmse m':>16} {'fix rmse m':>11} {'steps':>7} {'fixes':>7}"
+    )
+    for b in height_bands(results):
+        est, fix = (
+            f"{v:.3f}" if v is not None else "-" for v in (b["estimate_rmse_m"], b["fix_rmse_m"])
+        )
+        print(
+            f"  {b['from_m']:>4.1f}-{b['to_m']:<5.1f} {est:>16} {fix:>11} {b['steps']:>7} {b['fixes']:>7}"
+        )
     return summary, results
+
+
+def _overrides(items: list[str]) -> dict[str, object]:
+    """``FIELD=VALUE`` pairs as LandingConfig fields; VALUE is JSON where it parses as JSON."""
+    out: dict[str, object] = {}
+    for item in items:
+        name, sep, raw = item.partition("=")
+        if not sep or name not in LandingConfig.model_fields:
+            raise ValueError(f"--set {item!r}: expected FIELD=VALUE with FIELD a landing setting")
+        try:
+            out[name] = json.loads(raw)
+        except json.JSONDecodeError:
+            out[name] = raw
+    return out
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -349,6 +458,14 @@ def main(argv: list[str] | None = None) -> int:
         help="the GPS's slow wander per axis (the simulator's gps_drift_std_m; 0.02 for RTK)",
     )
     p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="FIELD=VALUE",
+        help="any other landing setting (a LandingConfig field; VALUE as JSON or text), repeatable: "
+        "--set filter_process_std_m_s=0.2",
+    )
+    p.add_argument(
         "--compare",
         action="store_true",
         help="also run every profile x filter on the same scenarios",
@@ -363,14 +480,23 @@ def main(argv: list[str] | None = None) -> int:
         p.error("--gps-drift-m must not be negative")
     args.noise = NoiseConfig(gps_drift_std_m=args.gps_drift_m)
     try:
+        overrides = _overrides(args.set)
+        config = LandingConfig(
+            **{
+                "profile": DescentProfile(args.profile),
+                "filter": EstimateFilter(args.filter),
+                "kp": tuple(args.kp),
+                **overrides,
+            }
+        )
+    except ValueError as exc:  # pydantic's ValidationError is a ValueError
+        p.error(str(exc))
+    try:
         detector = make_detector(args.detector, lens=CameraCalibration.load().model)
     except (ValueError, FileNotFoundError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     t0 = time.monotonic()
-    config = LandingConfig(
-        profile=DescentProfile(args.profile), filter=EstimateFilter(args.filter), kp=tuple(args.kp)
-    )
     summary, results = bench(args, config, detector, "main")
     figure7(
         results,
@@ -385,6 +511,8 @@ def main(argv: list[str] | None = None) -> int:
         "detector": detector.name,
         "kp": list(config.kp),
         "gps_drift_m": args.gps_drift_m,
+        "settings": overrides,
+        "height_bands": height_bands(results),
     }
     if args.compare:
         comparison = {}
@@ -392,7 +520,7 @@ def main(argv: list[str] | None = None) -> int:
             for flt in EstimateFilter:
                 if (profile, flt) == (config.profile, config.filter):
                     continue
-                variant = LandingConfig(profile=profile, filter=flt, kp=config.kp)
+                variant = config.model_copy(update={"profile": profile, "filter": flt})
                 comparison[f"{profile.value}+{flt.value}"], _ = bench(
                     args, variant, detector, f"{profile.value}+{flt.value}"
                 )

@@ -5,16 +5,22 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 
+from drone_agent.sim.world import World
 from drone_agent.vision import landing_bench
+from drone_agent.vision.config import LandingConfig
+from drone_agent.vision.detectors import Detection, Detector
+from drone_agent.vision.fisheye import CameraCalibration
 
 
 def test_one_run_lands_on_the_marker_and_ends_with_the_figures(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     figure = tmp_path / "fig7.png"
-    assert landing_bench.main(["--runs", "1", "--seed", "3", "--figure", str(figure)]) == 0
+    argv = ["--runs", "1", "--seed", "3", "--figure", str(figure)]
+    assert landing_bench.main([*argv, "--set", "acquire_timeout_s=12"]) == 0
     out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     for key in (
         "touchdown_error_mean_m",
@@ -30,11 +36,84 @@ def test_one_run_lands_on_the_marker_and_ends_with_the_figures(
     assert out["runs"] == 1 and out["runs_on_marker"] == 1
     assert out["touchdown_error_max_m"] < 0.3
     assert 0.0 < out["true_rmse_m"] < 0.3
+    assert out["settings"] == {"acquire_timeout_s": 12}
+    bands = {(b["from_m"], b["to_m"]): b for b in out["height_bands"]}
+    low, high = bands[(1.0, 3.0)], bands[(6.0, 11.0)]
+    assert low["fixes"] > 0 and high["fixes"] > 0
+    # Below 3 m a pixel covers a few millimetres: the estimate is far better than from 10 m.
+    assert low["estimate_rmse_m"] < 0.1
+    assert bands[(0.0, 0.5)]["fix_rmse_m"] is None  # below the blind height nothing is measured
     assert figure.stat().st_size > 10_000
 
 
-@pytest.mark.parametrize("bad", [["--runs", "0"], ["--gps-drift-m", "-1"]])
+def _run(
+    heights: list[float], fixes: list[float], steps: list[float], estimates: list[float]
+) -> landing_bench.RunResult:
+    scn = landing_bench.Scenario.draw(0)
+    figures = dict(paper_rmse_m=0.1, paper_rmse_nav_free_m=0.1, true_rmse_m=0.1)
+    return landing_bench.RunResult(
+        scn,
+        True,
+        False,
+        0.1,
+        True,
+        20.0,
+        1.0,
+        **figures,
+        fix_true_rmse_m=0.1,
+        heights=heights,
+        fix_errors=fixes,
+        estimate_heights=steps,
+        estimate_errors=estimates,
+    )
+
+
+def test_height_bands_pool_every_run_by_height() -> None:
+    runs = [
+        _run([8.0, 2.0], [0.3, 0.1], [8.0, 2.0, 0.2], [0.4, 0.2, 0.1]),
+        _run([2.5], [0.1], [2.5], [0.0]),
+    ]
+    bands = {(b["from_m"], b["to_m"]): b for b in landing_bench.height_bands(runs)}
+    assert bands[(1.0, 3.0)]["estimate_rmse_m"] == pytest.approx((0.04 / 2) ** 0.5, abs=1e-4)
+    assert bands[(1.0, 3.0)]["fix_rmse_m"] == pytest.approx(0.1)
+    assert (bands[(1.0, 3.0)]["steps"], bands[(1.0, 3.0)]["fixes"]) == (2, 2)
+    assert bands[(0.0, 0.5)]["estimate_rmse_m"] == pytest.approx(0.1)
+    assert (bands[(0.0, 0.5)]["fixes"], bands[(0.0, 0.5)]["fix_rmse_m"]) == (0, None)
+    assert (bands[(3.0, 6.0)]["steps"], bands[(3.0, 6.0)]["estimate_rmse_m"]) == (0, None)
+
+
+@pytest.mark.parametrize(
+    "bad",
+    [
+        ["--runs", "0"],
+        ["--gps-drift-m", "-1"],
+        ["--set", "no_such_setting=1"],
+        ["--set", "acquire_timeout_s"],
+        ["--set", "acquire_timeout_s=-3"],
+    ],
+)
 def test_bad_arguments_are_refused(bad: list[str]) -> None:
     with pytest.raises(SystemExit) as exc:
         landing_bench.main(bad)
     assert exc.value.code == 2
+
+
+class _Blind(Detector):
+    """A camera that never sees the pad: the subject here is the bench's fallback, not vision."""
+
+    name = "blind"
+
+    def detect(self, image_bgr: np.ndarray) -> list[Detection]:
+        return []
+
+
+def test_a_run_that_never_finds_the_marker_ends_in_a_position_landing_on_dp_n() -> None:
+    config = LandingConfig(acquire_timeout_s=3.0)
+    scn = landing_bench.Scenario.draw(5)
+    r = landing_bench.run_one(scn, World.load(), CameraCalibration.load(), _Blind(), config)
+    assert r.gave_up and r.landed
+    assert r.detection_rate == 0.0 and not r.estimate_errors
+    # Flown to the ground over dp_n: off by the GPS's wander since dp_n was taken, not the 0-8 m
+    # the run started off the marker.
+    assert r.touchdown_error_m < 1.0
+    assert r.time_to_land_s > 3.0 + 10.0 / landing_bench.PX4_LAND_SPEED_M_S * 0.9
