@@ -12,6 +12,13 @@ a few random ones, label every box by its IoU with the pads (≥ 0.5 a pad,
 ``data/vision/``, then train a small CNN (binary cross-entropy on the label,
 smooth L1 on the box) with flips and quarter turns, and export
 ``models/h_verifier.onnx`` and its metadata JSON. Needs the ``train`` extra.
+
+Hard negatives: from epoch ``--mine-from`` on, every epoch starts by scoring
+all crops with the model so far; negatives it calls a pad with more than
+``HARD_PROBABILITY`` are drawn ``--hard-weight`` times as often that epoch.
+The false detections left after the first epochs are look-alikes (ladders,
+crossed rings, parallel bars, letters), rare among the ~180 000 easy
+negatives of ground and roof; uniform sampling barely trains on them.
 """
 
 from __future__ import annotations
@@ -48,6 +55,7 @@ from drone_agent.vision.verifier import (
 PROPOSALS = 10  # the SSD's best boxes per frame the runtime verifies
 PROPOSAL_THRESHOLD = 0.01
 POS_IOU, NEG_IOU = 0.5, 0.35
+HARD_PROBABILITY = 0.2
 
 
 def _conv(cin: int, cout: int, stride: int = 1) -> nn.Sequential:
@@ -205,6 +213,38 @@ def _augment(
     return x, (b - rest) / BOX_SCALE
 
 
+@torch.no_grad()
+def _pad_probabilities(model: nn.Module, x_all: torch.Tensor, bf16: bool) -> torch.Tensor:
+    """The model's pad probability for every cached crop (no augmentation)."""
+    model.eval()
+    out = []
+    for chunk in x_all.split(2048):
+        x = chunk.permute(0, 3, 1, 2).float().div_(255.0)
+        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
+            logit, _ = model(x.contiguous(memory_format=torch.channels_last))
+        out.append(torch.sigmoid(logit.float()))
+    model.train()
+    return torch.cat(out)
+
+
+def _epoch_order(
+    model: nn.Module,
+    args: argparse.Namespace,
+    epoch: int,
+    x_all: torch.Tensor,
+    y_all: torch.Tensor,
+    gen: torch.Generator,
+) -> tuple[torch.Tensor, int]:
+    """This epoch's crop indices, hard negatives oversampled once mining starts; and their count."""
+    n = len(y_all)
+    if epoch + 1 < args.mine_from:
+        return torch.randperm(n, generator=gen), 0
+    hard = (y_all == 0) & (_pad_probabilities(model, x_all, args.bf16) > HARD_PROBABILITY)
+    weights = torch.ones(n, dtype=torch.float64)
+    weights[hard] = float(args.hard_weight)
+    return torch.multinomial(weights, n, replacement=True, generator=gen), int(hard.sum())
+
+
 def train(args: argparse.Namespace) -> dict[str, object]:
     torch.manual_seed(args.seed)
     torch.set_num_threads(args.threads)
@@ -222,12 +262,15 @@ def train(args: argparse.Namespace) -> dict[str, object]:
     total = steps_per_epoch * args.epochs
     gen = torch.Generator().manual_seed(args.seed)
     history: list[tuple[float, float]] = []
+    hard_negatives: list[int] = []
     step = 0
     t1 = time.monotonic()
     with Progress(total, "train verifier") as bar:
         for epoch in range(args.epochs):
+            order, n_hard = _epoch_order(model, args, epoch, x_all, y_all, gen)
+            hard_negatives.append(n_hard)
             model.train()
-            for idx in torch.randperm(n, generator=gen).split(args.batch):
+            for idx in order.split(args.batch):
                 frac = step / total
                 lr = args.lr * min(1.0, (step + 1) / 200) * 0.5 * (1 + math.cos(math.pi * frac))
                 for g in opt.param_groups:
@@ -252,7 +295,7 @@ def train(args: argparse.Namespace) -> dict[str, object]:
                 step += 1
                 history.append((cls.item(), box.item()))
                 recent = np.mean(history[-100:], axis=0)
-                bar.update(1, epoch=epoch + 1, cls=recent[0], box=recent[1])
+                bar.update(1, epoch=epoch + 1, hard=n_hard, cls=recent[0], box=recent[1])
     train_s = time.monotonic() - t1
     model.eval()
     out = Path(args.out)
@@ -284,6 +327,10 @@ def train(args: argparse.Namespace) -> dict[str, object]:
         "batch": args.batch,
         "lr": args.lr,
         "bf16": args.bf16,
+        "mine_from": args.mine_from,
+        "hard_weight": args.hard_weight,
+        "hard_probability": HARD_PROBABILITY,
+        "hard_negatives_per_epoch": hard_negatives,
         "render_minutes": round(render_s / 60, 1),
         "train_minutes": round(train_s / 60, 1),
         "final_loss": {"cls": round(float(last[0]), 4), "box": round(float(last[1]), 4)},
@@ -294,10 +341,27 @@ def train(args: argparse.Namespace) -> dict[str, object]:
 
 
 def main(argv: list[str] | None = None) -> None:
-    p = training_parser(__doc__, ("frames", 16000), epochs=5, batch=256, out=DEFAULT_VERIFIER_PATH)
+    p = training_parser(__doc__, ("frames", 16000), epochs=6, batch=256, out=DEFAULT_VERIFIER_PATH)
     p.add_argument("--width", type=int, default=16, help="channels of the first layer")
     p.add_argument("--workers", type=int, default=2, help="processes rendering frames")
-    args = parse_positive(p, argv, "frames", "epochs", "batch", "threads", "workers", "width")
+    p.add_argument(
+        "--mine-from", type=int, default=3, help="first epoch that oversamples hard negatives"
+    )
+    p.add_argument(
+        "--hard-weight", type=int, default=4, help="how much more often a hard negative is drawn"
+    )
+    args = parse_positive(
+        p,
+        argv,
+        "frames",
+        "epochs",
+        "batch",
+        "threads",
+        "workers",
+        "width",
+        "mine_from",
+        "hard_weight",
+    )
     print(json.dumps(train(args)))
 
 
