@@ -108,8 +108,7 @@ class PadVerifier:
         meta = json.loads(path.with_suffix(".json").read_text())
         if int(meta["crop_size"]) != CROP_SIZE or float(meta["crop_context"]) != CROP_CONTEXT:
             raise ValueError(f"{path} was trained on other crops than this code cuts")
-        #: What the SSD hands over: its best ``proposals`` boxes from this score (as in training).
-        self.proposals = int(meta["proposals"])
+        #: The SSD's boxes are proposals from this score on (as in training).
         self.proposal_threshold = float(meta["proposal_threshold"])
         opts = ort.SessionOptions()
         opts.intra_op_num_threads = threads

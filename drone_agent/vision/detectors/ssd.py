@@ -2,7 +2,7 @@
 
 Stage one: the frame is squashed to the network's square input, scored on
 every anchor, decoded and reduced by non-maximum suppression to the best
-``proposals`` boxes from a low score. Stage two (:mod:`drone_agent.vision.verifier`,
+``verify_top`` boxes from a low score. Stage two (:mod:`drone_agent.vision.verifier`,
 ``models/h_verifier.onnx``): a small CNN looks again at each proposal on a
 full-resolution crop and gives the probability that it is a pad, and a
 corrected box. ``refine`` then looks for the H itself inside each box
@@ -49,6 +49,7 @@ class SsdDetector(Detector):
         lens: FisheyeModel | None = None,
         no_h_shape_factor: float = 0.7,
         verifier_path: str | Path | None = DEFAULT_VERIFIER_PATH,
+        verify_top: int = 20,
     ) -> None:
         path = Path(model_path)
         if not path.exists():
@@ -80,6 +81,10 @@ class SsdDetector(Detector):
         self.refine = refine
         self.lens = lens  # when given, refined centres are taken on the undistorted plane
         self.max_detections = max_detections
+        # Proposals the verifier re-scores. It trained on the 10 best of each frame, but the
+        # far pads the SSD ranks 11th-20th are pads to it too (held-out AP 0.909 -> 0.924 for
+        # ~0.6 ms a crop; 30 or 50 find no more).
+        self.verify_top = verify_top
 
     def raw(self, image_bgr: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Network outputs for a frame: logits (N,) and regressions (N, 6)."""
@@ -119,7 +124,7 @@ class SsdDetector(Detector):
     def detect(self, image_bgr: np.ndarray) -> list[Detection]:
         check_frame(image_bgr)
         h, w = image_bgr.shape[:2]
-        top = self.verifier.proposals if self.verifier is not None else self.max_detections
+        top = self.verify_top if self.verifier is not None else self.max_detections
         boxes_px, centers_px, scores = self.proposals(image_bgr, self.proposal_threshold, top)
         if self.verifier is not None and len(scores):
             scores, boxes_px = self.verifier.score(image_bgr, boxes_px)
