@@ -6,6 +6,7 @@ import math
 import subprocess
 import sys
 
+import cv2
 import numpy as np
 import pytest
 
@@ -13,6 +14,7 @@ from drone_agent.sim.camera import CameraEffects, CameraRenderer
 from drone_agent.sim.world import World
 from drone_agent.vision.anchors import iou_matrix
 from drone_agent.vision.detectors import make_detector
+from drone_agent.vision.detectors.classical import H_TEMPLATE_OUTLINE, find_h
 from drone_agent.vision.detectors.ssd import DEFAULT_MODEL_PATH, SsdDetector
 from drone_agent.vision.fisheye import CameraCalibration, rotation_from_rpy
 
@@ -84,6 +86,38 @@ def test_classical_finds_a_clean_pad(renderer: CameraRenderer, world: World, vie
     detections = make_detector("classical", lens=renderer.calibration.model).detect(image)
     assert detections
     assert min(math.dist(d.center_px, proj.center_px) for d in detections) < 2.0
+
+
+def _drawn(outline: np.ndarray, transform: np.ndarray) -> np.ndarray:
+    """A light shape on a dark 300 x 300 frame, its outline mapped by a 2 x 2 matrix about (150, 150)."""
+    img = np.full((300, 300), 40, np.uint8)
+    pts = (outline - outline.mean(axis=0)) @ transform.T + 150.0
+    cv2.fillPoly(img, [np.round(pts).astype(np.int32)], 230)
+    return img
+
+
+H_OUTLINE = H_TEMPLATE_OUTLINE.reshape(-1, 2).astype(np.float64)  # 42 x 60 units
+
+
+@pytest.mark.parametrize(
+    "transform",
+    [
+        np.array([[2.0, 1.2], [0.0, 2.0]]),  # sheared: a pad off the image centre, seen obliquely
+        np.array([[2.4, 0.8], [0.3, 1.0]]),  # foreshortened to less than half its height
+        np.array([[2.5, 1.8], [0.2, 1.6]]),
+    ],
+)
+def test_the_h_test_finds_an_h_seen_obliquely(transform: np.ndarray) -> None:
+    blobs = find_h(_drawn(H_OUTLINE, transform))
+    assert blobs and blobs[0].score >= 0.9
+    assert math.dist(blobs[0].center_px, (150, 150)) < 1.5
+    upright = transform @ np.array([0.0, 60.0])  # the uprights' true length in the frame
+    assert blobs[0].height_px == pytest.approx(float(np.hypot(*upright)), rel=0.1)
+
+
+def test_the_h_test_refuses_a_sheared_t() -> None:
+    t = np.array([[0, 0], [42, 0], [42, 11], [26, 11], [26, 60], [16, 60], [16, 11], [0, 11]])
+    assert find_h(_drawn(t.astype(float), np.array([[2.0, 1.0], [0.0, 2.0]]))) == []
 
 
 def test_bad_frames_and_names_are_refused() -> None:

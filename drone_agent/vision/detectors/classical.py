@@ -4,7 +4,10 @@ On an image pyramid (so a stroke is never wider than the threshold's window),
 both polarities of a local-mean threshold give blobs; a blob is an H when its
 outline fills 40–85 % of its hull and, turned upright and stretched onto a
 canonical patch, overlaps an H template with IoU ≥ 0.66 (two uprights, one
-crossbar, empty notches between them).
+crossbar, empty notches between them). An H seen obliquely (a pad off the
+image centre: sheared, foreshortened) defeats the upright fit; when its hull
+shows the H's two deep notches, the template is fitted by an affine map
+instead (both outlines' second moments whitened, then the best rotation).
 The centre is the blob's area centroid. The H covers about 0.6 of a pad's side,
 so the box reported is the pad's (the H's oriented extent / 0.6), which is
 what the SSD reports and what ``evaluate`` scores.
@@ -25,7 +28,7 @@ from drone_agent.vision.fisheye import FisheyeModel
 
 H_HEIGHT = 0.60  # of the pad side (drone_agent.sim.camera.designs)
 _CANON = (21, 30)  # (width, height) of the canonical H patch
-_TEMPLATE_H = np.array(
+H_TEMPLATE_OUTLINE = np.array(  # the H of a pad 42 wide, 60 tall (units)
     [
         [0, 0],
         [11, 0],
@@ -46,7 +49,10 @@ _TEMPLATE_H = np.array(
 
 def _template_mask() -> np.ndarray:
     mask = np.zeros(_CANON[::-1], np.uint8)
-    pts = _TEMPLATE_H.reshape(-1, 2).astype(np.float64) * (_CANON[0] / 42.0, _CANON[1] / 60.0)
+    pts = H_TEMPLATE_OUTLINE.reshape(-1, 2).astype(np.float64) * (
+        _CANON[0] / 42.0,
+        _CANON[1] / 60.0,
+    )
     cv2.fillPoly(mask, [np.round(pts - 0.5).astype(np.int32)], 1)
     return mask
 
@@ -112,6 +118,68 @@ def undistorted_centroid(outline_px: np.ndarray, model: FisheyeModel) -> tuple[f
     return float(col), float(row)
 
 
+def _moments(contour: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """Area centroid (2,) and second-moment matrix (2, 2) of a closed outline."""
+    m = cv2.moments(contour)
+    if m["m00"] <= 0:
+        return None
+    cov = np.array([[m["mu20"], m["mu11"]], [m["mu11"], m["mu02"]]]) / m["m00"]
+    return np.array([m["m10"], m["m01"]]) / m["m00"], cov
+
+
+def _sqrtm(cov: np.ndarray, power: float) -> np.ndarray:
+    vals, vecs = np.linalg.eigh(cov)
+    return vecs @ np.diag(vals**power) @ vecs.T
+
+
+_TEMPLATE_MOMENTS = _moments(H_TEMPLATE_OUTLINE.astype(np.float32))
+assert _TEMPLATE_MOMENTS is not None
+_TEMPLATE_CENTER, _TEMPLATE_SQRT = _TEMPLATE_MOMENTS[0], _sqrtm(_TEMPLATE_MOMENTS[1], 0.5)
+_TO_CANON = np.array([_CANON[0] / 42.0, _CANON[1] / 60.0])
+_TURNS = [
+    np.array([[math.cos(a), -math.sin(a)], [math.sin(a), math.cos(a)]])
+    for a in np.radians(np.arange(0.0, 180.0, 4.0))
+]
+
+
+def _affine_layout(
+    contour: np.ndarray, center: np.ndarray, cov: np.ndarray
+) -> tuple[float, float, float]:
+    """(IoU, uprights' length px, their angle °) of the best affine fit of the H template.
+
+    A pad seen obliquely is a sheared, foreshortened H, which ``minAreaRect`` cannot turn
+    upright. Whitening both outlines' second moments leaves only a rotation between them
+    (an affine map of the template), found by trying every 4°.
+    """
+    white = (contour.reshape(-1, 2) - center) @ _sqrtm(cov, -0.5)
+    best = (0.0, np.eye(2))
+    for turn in _TURNS:
+        a = _TEMPLATE_SQRT @ turn  # whitened image -> template units
+        pts = (white @ a.T + _TEMPLATE_CENTER) * _TO_CANON
+        mask = np.zeros(_CANON[::-1], np.uint8)
+        cv2.fillPoly(mask, [np.round(pts - 0.5).astype(np.int32)], 1)
+        inter = int(np.count_nonzero(mask & _TEMPLATE_MASK))
+        union = int(np.count_nonzero(mask | _TEMPLATE_MASK))
+        iou = inter / union if union else 0.0
+        if iou > best[0]:
+            best = (iou, a)
+    # The template's uprights (0, 60) back in the image: image = whitening^-1 · a^-1 · template.
+    upright = _sqrtm(cov, 0.5) @ np.linalg.solve(best[1], np.array([0.0, 60.0]))
+    return best[0], float(np.hypot(*upright)), math.degrees(math.atan2(upright[1], upright[0]))
+
+
+def _two_notches(contour: np.ndarray, hull: np.ndarray, hull_area: float) -> bool:
+    """An H's hull has exactly two deep notches (above and below the crossbar)."""
+    try:
+        defects = cv2.convexityDefects(contour, hull)
+    except cv2.error:  # a self-touching outline
+        return False
+    if defects is None:
+        return False
+    depth = defects.reshape(-1, 4)[:, 3] / 256.0
+    return int(np.count_nonzero(depth > 0.2 * math.sqrt(hull_area))) == 2
+
+
 def _is_h(
     contour: np.ndarray, min_area: float
 ) -> tuple[float, tuple[float, float], float, float] | None:
@@ -121,28 +189,31 @@ def _is_h(
     area = cv2.contourArea(contour)
     if area < min_area:
         return None
-    rect_center, (w, h), angle = cv2.minAreaRect(contour)
-    length, breadth = max(w, h), min(w, h)
-    if breadth <= 0 or not 1.05 <= length / breadth <= 2.5:
-        return None
     hull = cv2.convexHull(contour, returnPoints=False)
     hull_area = cv2.contourArea(contour[hull[:, 0]])
     if hull_area <= 0:
         return None
-    solidity = area / hull_area
+    solidity = area / hull_area  # unchanged by the affine distortion of an oblique view
     if not 0.40 <= solidity <= 0.85:
         return None
-    m = cv2.moments(contour)
-    if m["m00"] <= 0:
+    moments = _moments(contour)
+    if moments is None:
         return None
-    cx, cy = m["m10"] / m["m00"], m["m01"] / m["m00"]
-    layout = _layout_iou(contour, (rect_center[0], rect_center[1]), (w, h), angle)
+    (cx, cy), cov = moments
+    rect_center, (w, h), angle = cv2.minAreaRect(contour)
+    length, breadth = max(w, h), min(w, h)
+    layout = 0.0
+    if breadth > 0 and 1.05 <= length / breadth <= 2.5:
+        layout = _layout_iou(contour, (rect_center[0], rect_center[1]), (w, h), angle)
+        if w < h:
+            angle += 90.0  # the angle of the long side (the uprights)
+    if layout < 0.66 and _two_notches(contour, hull, hull_area):
+        layout, length, angle = _affine_layout(contour, np.array([cx, cy]), cov)
+        layout -= 0.02  # the freer fit finds some overlap in anything: ask a little more of it
     if layout < 0.66:
         return None
     score = float(np.clip(0.3 + (layout - 0.66) / 0.26 * 0.7, 0.0, 1.0))
-    if w < h:
-        angle += 90.0  # the angle of the long side (the uprights)
-    return score, (cx, cy), length, angle
+    return score, (float(cx), float(cy)), length, angle
 
 
 def find_h(gray: np.ndarray, min_side_px: float = 10.0, levels: int = 4) -> list[HBlob]:

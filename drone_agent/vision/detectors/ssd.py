@@ -47,7 +47,7 @@ class SsdDetector(Detector):
         refine: bool = True,
         max_detections: int = 10,
         lens: FisheyeModel | None = None,
-        no_h_shape_factor: float = 0.7,
+        no_h_shape_factor: float = 0.6,
         verifier_path: str | Path | None = DEFAULT_VERIFIER_PATH,
         verify_top: int = 20,
     ) -> None:
