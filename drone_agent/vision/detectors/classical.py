@@ -28,7 +28,7 @@ from drone_agent.vision.fisheye import FisheyeModel
 
 H_HEIGHT = 0.60  # of the pad side (drone_agent.sim.camera.designs)
 _CANON = (21, 30)  # (width, height) of the canonical H patch
-H_TEMPLATE_OUTLINE = np.array(  # the H of a pad 42 wide, 60 tall (units)
+H_TEMPLATE_OUTLINE = np.array(  # the H, 42 units wide and 60 tall
     [
         [0, 0],
         [11, 0],
