@@ -108,7 +108,7 @@ H_OUTLINE = H_TEMPLATE_OUTLINE.reshape(-1, 2).astype(np.float64)  # 42 x 60 unit
     ],
 )
 def test_the_h_test_finds_an_h_seen_obliquely(transform: np.ndarray) -> None:
-    blobs = find_h(_drawn(H_OUTLINE, transform))
+    blobs = find_h(_drawn(H_OUTLINE, transform), oblique=True)
     assert blobs and blobs[0].score >= 0.9
     assert math.dist(blobs[0].center_px, (150, 150)) < 1.5
     upright = transform @ np.array([0.0, 60.0])  # the uprights' true length in the frame
@@ -117,7 +117,7 @@ def test_the_h_test_finds_an_h_seen_obliquely(transform: np.ndarray) -> None:
 
 def test_the_h_test_refuses_a_sheared_t() -> None:
     t = np.array([[0, 0], [42, 0], [42, 11], [26, 11], [26, 60], [16, 60], [16, 11], [0, 11]])
-    assert find_h(_drawn(t.astype(float), np.array([[2.0, 1.0], [0.0, 2.0]]))) == []
+    assert find_h(_drawn(t.astype(float), np.array([[2.0, 1.0], [0.0, 2.0]])), oblique=True) == []
 
 
 def test_bad_frames_and_names_are_refused() -> None:

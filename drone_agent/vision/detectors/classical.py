@@ -6,8 +6,10 @@ outline fills 40–85 % of its hull and, turned upright and stretched onto a
 canonical patch, overlaps an H template with IoU ≥ 0.66 (two uprights, one
 crossbar, empty notches between them). An H seen obliquely (a pad off the
 image centre: sheared, foreshortened) defeats the upright fit; when its hull
-shows the H's two deep notches, the template is fitted by an affine map
-instead (both outlines' second moments whitened, then the best rotation).
+shows the H's two deep notches, the SSD's refinement (``oblique``) fits the
+template by an affine map instead (both outlines' second moments whitened,
+then the best rotation); the whole-frame detector does not (on a full frame
+that fit finds H's in texture).
 The centre is the blob's area centroid. The H covers about 0.6 of a pad's side,
 so the box reported is the pad's (the H's oriented extent / 0.6), which is
 what the SSD reports and what ``evaluate`` scores.
@@ -136,10 +138,11 @@ _TEMPLATE_MOMENTS = _moments(H_TEMPLATE_OUTLINE.astype(np.float32))
 assert _TEMPLATE_MOMENTS is not None
 _TEMPLATE_CENTER, _TEMPLATE_SQRT = _TEMPLATE_MOMENTS[0], _sqrtm(_TEMPLATE_MOMENTS[1], 0.5)
 _TO_CANON = np.array([_CANON[0] / 42.0, _CANON[1] / 60.0])
-_TURNS = [
-    np.array([[math.cos(a), -math.sin(a)], [math.sin(a), math.cos(a)]])
-    for a in np.radians(np.arange(0.0, 180.0, 4.0))
-]
+
+
+def _turn(deg: float) -> np.ndarray:
+    a = math.radians(deg)
+    return np.array([[math.cos(a), -math.sin(a)], [math.sin(a), math.cos(a)]])
 
 
 def _affine_layout(
@@ -149,20 +152,21 @@ def _affine_layout(
 
     A pad seen obliquely is a sheared, foreshortened H, which ``minAreaRect`` cannot turn
     upright. Whitening both outlines' second moments leaves only a rotation between them
-    (an affine map of the template), found by trying every 4°.
+    (an affine map of the template).
     """
     white = (contour.reshape(-1, 2) - center) @ _sqrtm(cov, -0.5)
-    best = (0.0, np.eye(2))
-    for turn in _TURNS:
-        a = _TEMPLATE_SQRT @ turn  # whitened image -> template units
+
+    def fit(deg: float) -> tuple[float, np.ndarray]:
+        a = _TEMPLATE_SQRT @ _turn(deg)  # whitened image -> template units
         pts = (white @ a.T + _TEMPLATE_CENTER) * _TO_CANON
         mask = np.zeros(_CANON[::-1], np.uint8)
         cv2.fillPoly(mask, [np.round(pts - 0.5).astype(np.int32)], 1)
-        inter = int(np.count_nonzero(mask & _TEMPLATE_MASK))
         union = int(np.count_nonzero(mask | _TEMPLATE_MASK))
-        iou = inter / union if union else 0.0
-        if iou > best[0]:
-            best = (iou, a)
+        return (int(np.count_nonzero(mask & _TEMPLATE_MASK)) / union if union else 0.0), a
+
+    # Every 12° (the H repeats after 180°), then 3° steps around the best.
+    coarse = max((fit(d) + (d,) for d in range(0, 180, 12)), key=lambda r: r[0])
+    best = max([coarse[:2], *(fit(coarse[2] + d) for d in (-6, -3, 3, 6))], key=lambda r: r[0])
     # The template's uprights (0, 60) back in the image: image = whitening^-1 · a^-1 · template.
     upright = _sqrtm(cov, 0.5) @ np.linalg.solve(best[1], np.array([0.0, 60.0]))
     return best[0], float(np.hypot(*upright)), math.degrees(math.atan2(upright[1], upright[0]))
@@ -181,9 +185,9 @@ def _two_notches(contour: np.ndarray, hull: np.ndarray, hull_area: float) -> boo
 
 
 def _is_h(
-    contour: np.ndarray, min_area: float
+    contour: np.ndarray, min_area: float, oblique: bool = False
 ) -> tuple[float, tuple[float, float], float, float] | None:
-    """(score, centroid, length, angle) when the contour looks like an H."""
+    """(score, centroid, length, angle) when the contour looks like an H (``oblique``: affine fit too)."""
     if len(contour) < 8:
         return None
     area = cv2.contourArea(contour)
@@ -207,7 +211,7 @@ def _is_h(
         layout = _layout_iou(contour, (rect_center[0], rect_center[1]), (w, h), angle)
         if w < h:
             angle += 90.0  # the angle of the long side (the uprights)
-    if layout < 0.66 and _two_notches(contour, hull, hull_area):
+    if oblique and layout < 0.66 and _two_notches(contour, hull, hull_area):
         layout, length, angle = _affine_layout(contour, np.array([cx, cy]), cov)
         layout -= 0.02  # the freer fit finds some overlap in anything: ask a little more of it
     if layout < 0.66:
@@ -216,8 +220,14 @@ def _is_h(
     return score, (float(cx), float(cy)), length, angle
 
 
-def find_h(gray: np.ndarray, min_side_px: float = 10.0, levels: int = 4) -> list[HBlob]:
-    """All H blobs of a grayscale image, best first, in its pixel coordinates."""
+def find_h(
+    gray: np.ndarray, min_side_px: float = 10.0, levels: int = 4, oblique: bool = False
+) -> list[HBlob]:
+    """All H blobs of a grayscale image, best first, in its pixel coordinates.
+
+    ``oblique`` also fits the template by an affine map: for a crop known to hold a pad (the
+    SSD's refinement). On a whole frame it finds H's in hundreds of texture blobs.
+    """
     found: list[HBlob] = []
     img = gray
     scale = 1.0
@@ -232,7 +242,7 @@ def find_h(gray: np.ndarray, min_side_px: float = 10.0, levels: int = 4) -> list
             mask = cv2.adaptiveThreshold(img, 255, cv2.ADAPTIVE_THRESH_MEAN_C, polarity, 31, c)
             contours, _ = cv2.findContours(mask, cv2.RETR_LIST, cv2.CHAIN_APPROX_SIMPLE)
             for cnt in contours:
-                res = _is_h(cnt, min_area=min_area)
+                res = _is_h(cnt, min_area=min_area, oblique=oblique)
                 if res is None:
                     continue
                 score, (cx, cy), length, angle = res

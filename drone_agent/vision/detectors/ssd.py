@@ -179,7 +179,7 @@ def refine_center(
     if up != 1.0:
         crop = cv2.resize(crop, None, fx=up, fy=up, interpolation=cv2.INTER_LINEAR)
     best: tuple[float, tuple[float, float]] | None = None
-    for blob in find_h(crop, min_side_px=0.25 * side * up):
+    for blob in find_h(crop, min_side_px=0.25 * side * up, oblique=True):
         c = ((blob.center_px[0] + 0.5) / up - 0.5 + cx0, (blob.center_px[1] + 0.5) / up - 0.5 + cy0)
         if lens is not None:
             outline = (blob.outline_px + 0.5) / up - 0.5 + (cx0, cy0)
