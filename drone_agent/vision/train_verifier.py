@@ -52,7 +52,7 @@ from drone_agent.vision.verifier import (
     encode_boxes,
 )
 
-PROPOSALS = 10  # the SSD's best boxes per frame the runtime verifies
+PROPOSALS = 10  # the SSD's best boxes per frame learnt from (the runtime verifies verify_top)
 PROPOSAL_THRESHOLD = 0.01
 POS_IOU, NEG_IOU = 0.5, 0.35
 HARD_PROBABILITY = 0.2

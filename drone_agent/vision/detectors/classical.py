@@ -154,6 +154,8 @@ def _affine_layout(
     upright. Whitening both outlines' second moments leaves only a rotation between them
     (an affine map of the template).
     """
+    if np.linalg.eigvalsh(cov)[0] <= 1e-9:  # a degenerate (line-like) outline: nothing to fit
+        return 0.0, 0.0, 0.0
     white = (contour.reshape(-1, 2) - center) @ _sqrtm(cov, -0.5)
 
     def fit(deg: float) -> tuple[float, np.ndarray]:
