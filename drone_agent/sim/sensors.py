@@ -18,8 +18,9 @@ Use with the lock-step physics (``physics.py``)::
   ``gps_fix_delay_s`` unless ``gps_fix`` is false (then no fix, as a vehicle
   indoors or with a broken receiver).
 * ``Estimator``: the EKF's output. It follows the GPS drift (an EKF cannot see
-  a slowly wandering GPS error), smooths the white noise away, and adds small
-  attitude noise. ``Estimate.position_ned_m`` is in the *world* frame; the
+  a slowly wandering GPS error), smooths the receiver's white noise into a small
+  error that wanders over about a second (an EKF propagating an IMU cannot jump
+  between steps), and adds small attitude noise. ``Estimate.position_ned_m`` is in the *world* frame; the
   MAVLink layer re-expresses it about the EKF origin.
 * ``RangeFinder``: a 1-D LiDAR on the body z axis (pointing down), mounted
   ``rangefinder_offset_down_m`` below the centre of mass. It measures along the
@@ -42,6 +43,9 @@ from drone_agent.sim.rotation import Quat, Vec3, quat_from_euler, quat_mul, quat
 if TYPE_CHECKING:
     from drone_agent.sim.physics import VehicleState
     from drone_agent.sim.world import World
+
+
+EKF_ERROR_TIME_CONSTANT_S = 1.0  # how long the fused position error takes to change
 
 
 class NoiseConfig(BaseModel):
@@ -79,6 +83,14 @@ class NoiseConfig(BaseModel):
             heading_std_deg=0.0,
             rangefinder_std_m=0.0,
         )
+
+
+# Receivers to simulate, by kind: the defaults are a standalone (single-band, SBAS) GNSS
+# receiver; an RTK-fixed one holds 1-2 cm and barely wanders.
+GNSS_RECEIVERS: dict[str, NoiseConfig] = {
+    "standalone": NoiseConfig(),
+    "rtk": NoiseConfig(gps_horizontal_std_m=0.02, gps_vertical_std_m=0.03, gps_drift_std_m=0.02),
+}
 
 
 @dataclass(frozen=True)
@@ -176,17 +188,24 @@ class Estimator:
         self.noise = noise
         self.gps = gps
         self.rng = rng
+        # What is left of the GPS's white noise after fusion: 0.2 of it, correlated over
+        # EKF_ERROR_TIME_CONSTANT_S (a first-order Gauss-Markov), drawn stationary.
+        self._small_std = 0.2 * noise.gps_horizontal_std_m
+        self._small = [self._small_std * rng.gauss(0.0, 1.0) for _ in range(3)]
 
     def update(self, state: VehicleState, dt: float) -> Estimate:
         n = self.noise
         g = self.rng.gauss
+        if dt > 0.0:
+            a = math.exp(-dt / EKF_ERROR_TIME_CONSTANT_S)
+            b = math.sqrt(1.0 - a * a) * self._small_std
+            self._small = [a * e + b * g(0.0, 1.0) for e in self._small]
         d = self.gps.drift_ned_m
         p = state.position_ned_m
-        small = 0.2 * n.gps_horizontal_std_m
         pos = (
-            p[0] + d[0] + small * g(0.0, 1.0),
-            p[1] + d[1] + small * g(0.0, 1.0),
-            p[2] + d[2] + small * g(0.0, 1.0),
+            p[0] + d[0] + self._small[0],
+            p[1] + d[1] + self._small[1],
+            p[2] + d[2] + self._small[2],
         )
         sv = 0.5 * n.gps_velocity_std_m_s
         v = state.velocity_ned_m_s

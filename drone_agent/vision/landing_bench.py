@@ -46,7 +46,7 @@ from drone_agent.config import FlightSettings
 from drone_agent.sim.camera import CameraEffects, CameraRenderer, perturbed_calibration
 from drone_agent.sim.physics import AirframeConfig, ControlLimits, Multicopter, Setpoint
 from drone_agent.sim.rotation import quat_to_mat
-from drone_agent.sim.sensors import Estimator, Gps, NoiseConfig, RangeFinder
+from drone_agent.sim.sensors import GNSS_RECEIVERS, Estimator, Gps, NoiseConfig, RangeFinder
 from drone_agent.sim.wind import WindConfig, WindModel
 from drone_agent.sim.world import World
 from drone_agent.vision.config import DescentProfile, EstimateFilter, LandingConfig
@@ -452,10 +452,11 @@ def main(argv: list[str] | None = None) -> int:
         help="the guidance's proportional gains, 1/s (landing.kp)",
     )
     p.add_argument(
-        "--gps-drift-m",
-        type=float,
-        default=NoiseConfig().gps_drift_std_m,
-        help="the GPS's slow wander per axis (the simulator's gps_drift_std_m; 0.02 for RTK)",
+        "--gnss",
+        choices=sorted(GNSS_RECEIVERS),
+        default="standalone",
+        help="the receiver the navigation frame rests on: standalone (0.3 m noise, 0.8 m wander "
+        "over minutes) or rtk (2 cm)",
     )
     p.add_argument(
         "--set",
@@ -476,9 +477,7 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     if args.runs < 1:
         p.error("--runs must be at least 1")
-    if args.gps_drift_m < 0:
-        p.error("--gps-drift-m must not be negative")
-    args.noise = NoiseConfig(gps_drift_std_m=args.gps_drift_m)
+    args.noise = GNSS_RECEIVERS[args.gnss]
     try:
         overrides = _overrides(args.set)
         config = LandingConfig(
@@ -510,7 +509,7 @@ def main(argv: list[str] | None = None) -> int:
         "filter": config.filter.value,
         "detector": detector.name,
         "kp": list(config.kp),
-        "gps_drift_m": args.gps_drift_m,
+        "gnss": args.gnss,
         "settings": overrides,
         "height_bands": height_bands(results),
     }

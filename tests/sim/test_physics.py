@@ -137,6 +137,27 @@ def test_gps_without_fix_and_with_drift(world: World) -> None:
     )
 
 
+def test_estimate_error_is_small_and_smooth_like_an_ekf_output(world: World) -> None:
+    """The EKF's own position error wanders over about a second; it never jumps between steps."""
+    mc = Multicopter(AirframeConfig(), ControlLimits(), world)
+    noise = NoiseConfig(gps_fix_delay_s=0.0, gps_drift_std_m=0.0, gps_horizontal_std_m=0.3)
+    gps = Gps(noise, world, random.Random(2))
+    est = Estimator(noise, gps, random.Random(3))
+    gps.read(mc.state, 0.0)
+    dt = 0.02
+    errors = np.array(
+        [
+            est.update(mc.state, dt).position_ned_m[0] - mc.state.position_ned_m[0]
+            for _ in range(20000)
+        ]
+    )
+    assert 0.04 < float(np.std(errors)) < 0.08  # 0.2 of the receiver's white noise
+    steps = np.diff(errors)
+    assert float(np.std(steps)) < 0.02  # white noise of that size: 0.085 m from step to step
+    lag1 = float(np.corrcoef(errors[:-50], errors[50:])[0, 1])  # one second apart
+    assert 0.2 < lag1 < 0.6
+
+
 def test_battery_lasts_the_papers_21_minutes_in_hover(world: World) -> None:
     airframe = AirframeConfig()
     mc = Multicopter(airframe, ControlLimits(), world)

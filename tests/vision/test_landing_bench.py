@@ -86,7 +86,7 @@ def test_height_bands_pool_every_run_by_height() -> None:
     "bad",
     [
         ["--runs", "0"],
-        ["--gps-drift-m", "-1"],
+        ["--gnss", "dgps"],
         ["--set", "no_such_setting=1"],
         ["--set", "acquire_timeout_s"],
         ["--set", "acquire_timeout_s=-3"],
