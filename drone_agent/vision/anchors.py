@@ -103,8 +103,15 @@ def match(
     centers: np.ndarray,
     pos_iou: float = 0.5,
     neg_iou: float = 0.4,
+    min_positives: int = 3,
+    min_positive_iou: float = 0.1,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """SSD matching: labels (N,) 1 positive / 0 negative / -1 ignored, and targets (N, 6)."""
+    """SSD matching: labels (N,) 1 positive / 0 negative / -1 ignored, and targets (N, 6).
+
+    Besides every anchor at ``pos_iou``, each marker takes its ``min_positives`` best
+    anchors that reach ``min_positive_iou`` (and always its best one): a far pad, smaller
+    than the smallest anchor, would otherwise teach through one anchor only, as in ATSS.
+    """
     n = len(anchors)
     labels = np.zeros(n, np.int64)
     targets = np.zeros((n, 6), np.float32)
@@ -115,9 +122,13 @@ def match(
     best_iou = iou.max(axis=1)
     labels[(best_iou >= neg_iou) & (best_iou < pos_iou)] = -1
     labels[best_iou >= pos_iou] = 1
-    forced = iou.argmax(axis=0)  # every marker gets at least its best anchor
-    labels[forced] = 1
-    best_gt[forced] = np.arange(len(boxes))
+    k = min(min_positives, n)
+    best = np.argpartition(-iou, k - 1, axis=0)[:k]  # (k, markers), unordered
+    for j in range(len(boxes)):
+        forced = best[:, j][iou[best[:, j], j] >= min_positive_iou]
+        forced = np.append(forced, iou[:, j].argmax())  # at least its best anchor
+        labels[forced] = 1
+        best_gt[forced] = j
     pos = labels == 1
     targets[pos] = encode(anchors[pos], boxes[best_gt[pos]], centers[best_gt[pos]])
     return labels, targets

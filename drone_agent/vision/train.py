@@ -100,10 +100,13 @@ def _chunk(seed: int, k: int, n: int, size: int, cache_dir: Path) -> dict[str, n
 
 
 class RenderedFrames(torch.utils.data.Dataset[tuple[torch.Tensor, torch.Tensor, torch.Tensor]]):
-    def __init__(self, data: dict[str, np.ndarray], anchors: np.ndarray, seed: int) -> None:
+    def __init__(
+        self, data: dict[str, np.ndarray], anchors: np.ndarray, seed: int, min_positives: int
+    ) -> None:
         self.d = data
         self.anchors = anchors
         self.seed = seed
+        self.min_positives = min_positives
         self.epoch = 0
 
     def __len__(self) -> int:
@@ -120,7 +123,7 @@ class RenderedFrames(torch.utils.data.Dataset[tuple[torch.Tensor, torch.Tensor, 
         centers = self._slice("centers", "box_end", i).copy()
         ignore = self._slice("ignore", "ignore_end", i).copy()
         img, boxes, centers, ignore = augment(rng, img, boxes, centers, ignore)
-        labels, targets = match(self.anchors, boxes, centers)
+        labels, targets = match(self.anchors, boxes, centers, min_positives=self.min_positives)
         if len(ignore):
             near = iou_matrix(anchors_as_corners(self.anchors), ignore).max(axis=1) >= 0.3
             labels[near & (labels != 1)] = -1
@@ -226,7 +229,7 @@ def train(args: argparse.Namespace) -> dict[str, object]:
     t0 = time.monotonic()
     data = build_dataset(args.seed, args.samples, spec.input_size, Path(args.cache_dir))
     render_s = time.monotonic() - t0
-    ds = RenderedFrames(data, anchors, args.seed)
+    ds = RenderedFrames(data, anchors, args.seed, args.min_positives)
     model = SSDLite(width=args.width, spec=spec)
     frozen_norms = bool(args.init) and args.init.endswith(".onnx")
     if frozen_norms:  # continue from an exported model (more time on a busy machine)
@@ -321,6 +324,7 @@ def train(args: argparse.Namespace) -> dict[str, object]:
         "width_multiplier": args.width,
         "seed": args.seed,
         "init": args.init,
+        "min_positives": args.min_positives,
         "samples": args.samples,
         "epochs": args.epochs,
         "max_minutes": args.max_minutes,
@@ -380,7 +384,13 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument(
         "--init", help="start from this checkpoint (.pt, saved next to the data cache by a run)"
     )
-    args = parse_positive(p, argv, "samples", "epochs", "batch", "threads")
+    p.add_argument(
+        "--min-positives",
+        type=int,
+        default=3,
+        help="anchors each pad teaches through at the least (1: SSD's best-anchor rule)",
+    )
+    args = parse_positive(p, argv, "samples", "epochs", "batch", "threads", "min_positives")
     print(json.dumps(train(args)))
 
 

@@ -49,3 +49,17 @@ def test_matching_gives_every_pad_an_anchor_and_ignores_the_ambiguous() -> None:
     assert all(min(np.abs(bb - box).max() for box in boxes) < 1e-4 for bb in b)
     empty_labels, _ = match(anchors, np.zeros((0, 4), np.float32), np.zeros((0, 2), np.float32))
     assert not empty_labels.any()
+
+
+def test_a_pad_smaller_than_every_anchor_still_teaches_through_several() -> None:
+    """A far pad (2 % of the frame, under the smallest anchor) gets its three best anchors."""
+    anchors = make_anchors()
+    box = np.array([[0.512, 0.301, 0.533, 0.324]], np.float32)
+    labels, targets = match(anchors, box, (box[:, :2] + box[:, 2:]) / 2)
+    assert (labels == 1).sum() >= 3
+    b, _ = decode(anchors[labels == 1], targets[labels == 1])
+    assert np.allclose(b, box, atol=1e-5)
+    far = np.array([[0.9, 0.9, 0.99, 0.99]], np.float32)  # its best anchors, not any anchor
+    labels, _ = match(anchors, np.vstack([box, far]), np.zeros((2, 2), np.float32))
+    pos = anchors[labels == 1]
+    assert np.all((np.abs(pos[:, 0] - 0.52) < 0.05) | (pos[:, 0] > 0.85))
