@@ -24,6 +24,8 @@ import cv2
 import numpy as np
 
 from drone_agent.sim.camera.designs import (
+    CONFUSABLE_KINDS,
+    CONFUSABLE_LETTERS,
     DISTRACTOR_KINDS,
     MarkerDesign,
     distractor_texture,
@@ -80,7 +82,11 @@ class SceneSampler:
         pool_size: int = 24,
         height_range_m: tuple[float, float] = (0.6, 18.0),
         marker_probability: float = 0.85,
+        confusables: int = 0,
     ) -> None:
+        """``confusables``: that many more distractor textures of the kinds most like an H
+        (letters M N U W, ladders, bars, crosses), for a second stage that must tell them
+        apart; 0 leaves the samples exactly as they were."""
         self.calibration = calibration
         self.seed = seed
         self.split = split
@@ -88,6 +94,11 @@ class SceneSampler:
         self.marker_probability = marker_probability
         self._base = _SPLIT_SEED[split] + 7919 * seed
         self._pools = self._make_pools(pool_size)
+        rng = np.random.default_rng([self._base, 3])  # its own stream: the pools above stay put
+        for _ in range(confusables):
+            kind = str(rng.choice(CONFUSABLE_KINDS))
+            texture = distractor_texture(kind, rng, 256, letters=CONFUSABLE_LETTERS)
+            self._pools.distractors.append(tuple(texture_pyramid(texture, 8)))
         empty = Scene(
             ground_levels=self._pools.ground[0], ground_texel_m=self._pools.ground_texel_m[0]
         )

@@ -18,16 +18,21 @@ all crops with the model so far; negatives it calls a pad with more than
 ``HARD_PROBABILITY`` are drawn ``--hard-weight`` times as often that epoch.
 The false detections left after the first epochs are look-alikes (ladders,
 crossed rings, parallel bars, letters), rare among the ~180 000 easy
-negatives of ground and roof; uniform sampling barely trains on them.
+negatives of ground and roof; uniform sampling barely trains on them. So the
+scenes also carry ``--confusables`` extra look-alike textures (letters M, N,
+U, W, ladders, bars, crosses: what got through before), and the cache is
+named by the SSD whose proposals it holds.
 """
 
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import math
 import multiprocessing
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -37,7 +42,7 @@ from torch import nn
 
 from drone_agent.vision.anchors import iou_matrix
 from drone_agent.vision.dataset import SceneSampler
-from drone_agent.vision.detectors.ssd import SsdDetector
+from drone_agent.vision.detectors.ssd import DEFAULT_MODEL_PATH, SsdDetector
 from drone_agent.vision.fisheye import CameraCalibration
 from drone_agent.vision.progress import Progress
 from drone_agent.vision.train import parse_positive, training_parser
@@ -56,6 +61,9 @@ PROPOSALS = 10  # the SSD's best boxes per frame learnt from (the runtime verifi
 PROPOSAL_THRESHOLD = 0.01
 POS_IOU, NEG_IOU = 0.5, 0.35
 HARD_PROBABILITY = 0.2
+# As many look-alike textures again as the scenes' 144 distractors: the false detections
+# the first verifiers let through were mostly M, N and W letters and ladders.
+CONFUSABLES = 144
 
 
 def _conv(cin: int, cout: int, stride: int = 1) -> nn.Sequential:
@@ -105,10 +113,28 @@ def _frame_boxes(
     return np.concatenate(out)
 
 
-def _render_chunk(job: tuple[int, int, int]) -> dict[str, np.ndarray]:
-    seed, start, n = job
-    sampler = SceneSampler(CameraCalibration.load(), seed=seed + 1, split="train")
-    ssd = SsdDetector(threads=1, refine=False)
+@dataclass(frozen=True)
+class CropSource:
+    """What the cached crops are cut from: the frames' seed, their look-alikes, the SSD."""
+
+    seed: int
+    confusables: int
+    ssd_path: Path = DEFAULT_MODEL_PATH
+
+    @property
+    def key(self) -> str:
+        """Names the cache: crops cut by another SSD (other proposals) are other crops."""
+        ssd = hashlib.sha256(self.ssd_path.read_bytes()).hexdigest()[:8]
+        return f"seed{self.seed}-conf{self.confusables}-ssd{ssd}-c{CROP_SIZE}"
+
+
+def _render_chunk(job: tuple[CropSource, int, int]) -> dict[str, np.ndarray]:
+    source, start, n = job
+    seed = source.seed
+    sampler = SceneSampler(
+        CameraCalibration.load(), seed=seed + 1, split="train", confusables=source.confusables
+    )
+    ssd = SsdDetector(source.ssd_path, threads=1, refine=False)
     all_crops, labels, targets, has_target = [], [], [], []
     for i in range(start, start + n):
         s = sampler.sample(i)
@@ -146,14 +172,16 @@ def _render_chunk(job: tuple[int, int, int]) -> dict[str, np.ndarray]:
 CHUNK = 1000  # frames per cache file: asking for more frames renders only the new ones
 
 
-def build_dataset(seed: int, frames: int, workers: int, cache_dir: Path) -> dict[str, np.ndarray]:
+def build_dataset(
+    source: CropSource, frames: int, workers: int, cache_dir: Path
+) -> dict[str, np.ndarray]:
     todo = [
         k
         for k in range(math.ceil(frames / CHUNK))
-        if not _chunk_path(cache_dir, seed, k, frames).exists()
+        if not _chunk_path(cache_dir, source, k, frames).exists()
     ]
     jobs = [
-        (seed, start, min(100, frames - start, (k + 1) * CHUNK - start))
+        (source, start, min(100, frames - start, (k + 1) * CHUNK - start))
         for k in todo
         for start in range(k * CHUNK, min(frames, (k + 1) * CHUNK), 100)
     ]
@@ -170,13 +198,13 @@ def build_dataset(seed: int, frames: int, workers: int, cache_dir: Path) -> dict
                 if len(parts[k]) == _jobs_in(k, frames):  # the chunk is complete: cache it
                     cache_dir.mkdir(parents=True, exist_ok=True)
                     np.savez(
-                        _chunk_path(cache_dir, seed, k, frames),
+                        _chunk_path(cache_dir, source, k, frames),
                         **{key: np.concatenate([p[key] for p in parts[k]]) for key in part},
                     )
                     parts[k] = []
     chunks = []
     for k in range(math.ceil(frames / CHUNK)):
-        with np.load(_chunk_path(cache_dir, seed, k, frames)) as z:
+        with np.load(_chunk_path(cache_dir, source, k, frames)) as z:
             chunks.append({key: z[key] for key in z.files})
     return {key: np.concatenate([c[key] for c in chunks]) for key in chunks[0]}
 
@@ -185,9 +213,9 @@ def _jobs_in(k: int, frames: int) -> int:
     return math.ceil((min(frames, (k + 1) * CHUNK) - k * CHUNK) / 100)
 
 
-def _chunk_path(cache_dir: Path, seed: int, k: int, frames: int) -> Path:
+def _chunk_path(cache_dir: Path, source: CropSource, k: int, frames: int) -> Path:
     n = min(CHUNK, frames - k * CHUNK)
-    return cache_dir / f"verifier-seed{seed}-chunk{k}-n{n}-c{CROP_SIZE}.npz"
+    return cache_dir / f"verifier-{source.key}-chunk{k}-n{n}.npz"
 
 
 def _augment(
@@ -249,7 +277,8 @@ def train(args: argparse.Namespace) -> dict[str, object]:
     torch.manual_seed(args.seed)
     torch.set_num_threads(args.threads)
     t0 = time.monotonic()
-    data = build_dataset(args.seed, args.frames, args.workers, Path(args.cache_dir))
+    source = CropSource(args.seed, args.confusables, Path(args.ssd))
+    data = build_dataset(source, args.frames, args.workers, Path(args.cache_dir))
     render_s = time.monotonic() - t0
     x_all = torch.from_numpy(data["crops"])  # (N, S, S, 3) uint8
     y_all = torch.from_numpy(data["labels"].astype(np.int64))
@@ -320,6 +349,8 @@ def train(args: argparse.Namespace) -> dict[str, object]:
         "width": args.width,
         "seed": args.seed,
         "frames": args.frames,
+        "confusables": args.confusables,
+        "ssd": source.key,
         "crops": int(n),
         "positives": int((y_all == 1).sum()),
         "negatives": int((y_all == 0).sum()),
@@ -345,6 +376,15 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--width", type=int, default=16, help="channels of the first layer")
     p.add_argument("--workers", type=int, default=2, help="processes rendering frames")
     p.add_argument(
+        "--confusables",
+        type=int,
+        default=CONFUSABLES,
+        help="extra look-alike textures (letters M N U W, ladders, bars, crosses) in the scenes",
+    )
+    p.add_argument(
+        "--ssd", default=str(DEFAULT_MODEL_PATH), help="the SSD whose proposals are learnt from"
+    )
+    p.add_argument(
         "--mine-from", type=int, default=3, help="first epoch that oversamples hard negatives"
     )
     p.add_argument(
@@ -362,6 +402,8 @@ def main(argv: list[str] | None = None) -> None:
         "mine_from",
         "hard_weight",
     )
+    if args.confusables < 0:
+        p.error("--confusables must not be negative")
     print(json.dumps(train(args)))
 
 

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from drone_agent.sim.camera.designs import (
+    CONFUSABLE_KINDS,
     DISTRACTOR_KINDS,
     MarkerDesign,
     distractor_texture,
@@ -47,3 +48,16 @@ def test_random_designs_and_distractors_vary() -> None:
         assert tex.shape == (128, 128, 4) and tex[..., 3].max() == 255, kind
     with pytest.raises(ValueError):
         distractor_texture("h", rng)
+
+
+def test_look_alike_letters_are_drawn_from_the_set_asked_for() -> None:
+    """The verifier's extra look-alikes: the same draw with another letter is another glyph."""
+
+    def glyph(letter: str, seed: int) -> np.ndarray:  # BGRA; on a plate half the time
+        rng = np.random.default_rng(seed)
+        return distractor_texture("letter", rng, 128, letters=letter)
+
+    for seed in range(6):
+        m, n = glyph("M", seed), glyph("N", seed)
+        assert np.abs(m.astype(int) - n.astype(int)).max() > 100  # strokes where the other has none
+    assert set(CONFUSABLE_KINDS) <= set(DISTRACTOR_KINDS)

@@ -44,3 +44,15 @@ def test_labels_sit_on_the_rendered_pads(train: SceneSampler) -> None:
     empty = train.sample(99, with_marker=False)
     assert len(empty.boxes) == 0
     assert resize_for_net(empty.image).shape == (300, 300, 3)
+
+
+def test_look_alikes_are_added_to_the_scenes_on_request() -> None:
+    """A sampler for the verifier draws more look-alikes; its labels still sit on its pads."""
+    plain = SceneSampler(CameraCalibration.load(), seed=3, split="train")
+    more = SceneSampler(CameraCalibration.load(), seed=3, split="train", confusables=400)
+    differ = 0
+    for i in range(12):
+        a, b = plain.sample(i, with_marker=False), more.sample(i, with_marker=False)
+        differ += int(not np.array_equal(a.image, b.image))
+        assert a.distractors == b.distractors  # as many, other textures
+    assert differ >= 6

@@ -40,6 +40,10 @@ DISTRACTOR_KINDS = (
     "circle_plain",
 )
 _LETTERS = "AEFKMNTUXZ0123456789"
+# The letters a detector most easily takes for an H (two uprights joined): a verifier's
+# training can draw more of them (SceneSampler's ``confusables``).
+CONFUSABLE_LETTERS = "MNUW"
+CONFUSABLE_KINDS = ("letter", "ladder", "bars", "cross")
 
 
 @dataclass(frozen=True)
@@ -313,7 +317,11 @@ def _draw_symbol(kind: str, im: np.ndarray, col: object, n: int, st: float, lett
 
 
 def distractor_texture(
-    kind: str, rng: np.random.Generator, size_px: int = 512, supersample: int = 2
+    kind: str,
+    rng: np.random.Generator,
+    size_px: int = 512,
+    supersample: int = 2,
+    letters: str = _LETTERS,
 ) -> np.ndarray:
     """BGRA texture of a marker-like object that is not an H pad (hard negatives)."""
     if kind not in DISTRACTOR_KINDS:
@@ -354,7 +362,7 @@ def distractor_texture(
             plate: Color = (255 - fg[0], 255 - fg[1], 255 - fg[2])
             _fill_shape(img, shape, n, 6, 0, plate)
             _fill_shape(alpha, shape, n, 6, 0, 255)
-        letter = str(rng.choice(list(_LETTERS)))
+        letter = str(rng.choice(list(letters)))
         st = float(rng.uniform(0.08, 0.14))
         _draw_symbol(kind, img, fg, n, st, letter)
         _draw_symbol(kind, alpha, 255, n, st, letter)
