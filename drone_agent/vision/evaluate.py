@@ -30,6 +30,7 @@ import numpy as np
 from drone_agent.vision.anchors import iou_matrix
 from drone_agent.vision.dataset import SceneSampler
 from drone_agent.vision.detectors import DETECTOR_NAMES, Detection, Detector, make_detector
+from drone_agent.vision.detectors.ssd import SCORE_THRESHOLD
 from drone_agent.vision.fisheye import CameraCalibration
 from drone_agent.vision.progress import Progress
 
@@ -194,7 +195,7 @@ def evaluate(
     negatives = tallies.get("no pad", Tally())
     false_on_empty = sum(1 for s in negatives.scores if s >= threshold)
     sweep = {}
-    for th in (0.2, 0.3, 0.4, 0.5, 0.6, 0.7):
+    for th in (0.3, 0.5, 0.6, 0.7, 0.8, 0.9):
         tp_, tr_, _ = overall.at(th)
         fp_empty = sum(1 for s in negatives.scores if s >= th)
         sweep[f"{th:.1f}"] = {
@@ -263,7 +264,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument(
         "--threshold",
         type=float,
-        help="operating score threshold (default: the detector's own, 0.5 SSD / 0.3 classical)",
+        help=f"operating score threshold (default: the detector's own, {SCORE_THRESHOLD} SSD / 0.3 "
+        "classical)",
     )
     p.add_argument("--images", type=Path, help="folder of images to score instead of renders")
     p.add_argument("--labels", type=Path, help="folder of YOLO label files for --images")
@@ -280,7 +282,9 @@ def main(argv: list[str] | None = None) -> int:
         p.error("--per-band must be at least 1 and --negatives at least 0")
     options: dict[str, object] = {}
     threshold = (
-        args.threshold if args.threshold is not None else (0.5 if args.detector == "ssd" else 0.3)
+        args.threshold
+        if args.threshold is not None
+        else (SCORE_THRESHOLD if args.detector == "ssd" else 0.3)
     )
     if args.detector == "ssd":
         options["score_threshold"] = 0.05  # keep low scores for the precision/recall curve

@@ -47,24 +47,35 @@ def ssd() -> SsdDetector:
     return SsdDetector(threads=1, lens=CameraCalibration.load().model)
 
 
+NOISY = CameraEffects(motion_blur_px=1.5, brightness=0.8, noise_std=3.0, jpeg_quality=80)
+
+
 @pytest.fixture(scope="module")
 def noisy_renderer(renderer: CameraRenderer) -> CameraRenderer:
     """The default world with the camera's blur, exposure change and noise, and stream compression."""
-    fx = CameraEffects(motion_blur_px=1.5, brightness=0.8, noise_std=3.0, jpeg_quality=80)
-    return CameraRenderer(renderer.calibration, renderer.scene, effects=fx, seed=4)
+    return CameraRenderer(renderer.calibration, renderer.scene, effects=NOISY, seed=4)
 
 
 @pytest.mark.parametrize("view", VIEWS)
 def test_ssd_finds_the_pad_and_its_centre(
-    ssd: SsdDetector, noisy_renderer: CameraRenderer, world: World, view: tuple
+    ssd: SsdDetector, renderer: CameraRenderer, world: World, view: tuple
 ) -> None:  # type: ignore[type-arg]
-    image, proj = _view(noisy_renderer, world, *view)
-    detections = ssd.detect(image)
-    assert detections, "the pad was not detected"
-    best = detections[0]
-    assert iou_matrix(np.array([best.box_px]), np.array([proj.bbox_px]))[0, 0] > 0.5
-    assert math.dist(best.center_px, proj.center_px) < 3.0
-    assert 0.5 <= best.score <= 1.0
+    """Found in every one of five noise draws; the centre within 2 px at the median.
+
+    When the H's outline is lost in a draw's noise (about 1 in 30 at 14 m), the centre is
+    the network's regression, a few pixels off: hence the median, and 6 px at worst.
+    """
+    errors = []
+    for seed in range(5):
+        noisy = CameraRenderer(renderer.calibration, renderer.scene, effects=NOISY, seed=seed)
+        image, proj = _view(noisy, world, *view)
+        detections = ssd.detect(image)
+        assert detections, f"the pad was not detected (noise draw {seed})"
+        best = detections[0]
+        assert iou_matrix(np.array([best.box_px]), np.array([proj.bbox_px]))[0, 0] > 0.5
+        assert ssd.score_threshold <= best.score <= 1.0
+        errors.append(math.dist(best.center_px, proj.center_px))
+    assert float(np.median(errors)) < 2.0 and max(errors) < 6.0, errors
 
 
 def test_ssd_sees_no_pad_on_open_ground(

@@ -32,6 +32,10 @@ from drone_agent.vision.fisheye import FisheyeModel
 from drone_agent.vision.verifier import DEFAULT_VERIFIER_PATH, PadVerifier
 
 DEFAULT_MODEL_PATH = Path(__file__).resolve().parent.parent / "models" / "ssd_hpad.onnx"
+# The operating point (chosen on held-out seed 0, checked on seed 1): a pad whose crop shows
+# the H's outline needs the verifier's 0.8, one without it 0.8 / 0.9 = 0.89.
+SCORE_THRESHOLD = 0.8
+NO_H_SHAPE_FACTOR = 0.9
 PRE_NMS_TOP = 200  # anchors that go into non-maximum suppression, best first
 
 
@@ -41,13 +45,13 @@ class SsdDetector(Detector):
     def __init__(
         self,
         model_path: str | Path = DEFAULT_MODEL_PATH,
-        score_threshold: float = 0.5,
+        score_threshold: float = SCORE_THRESHOLD,
         nms_iou: float = 0.45,
         threads: int = 1,
         refine: bool = True,
         max_detections: int = 10,
         lens: FisheyeModel | None = None,
-        no_h_shape_factor: float = 0.6,
+        no_h_shape_factor: float = NO_H_SHAPE_FACTOR,
         verifier_path: str | Path | None = DEFAULT_VERIFIER_PATH,
         verify_top: int = 20,
     ) -> None:
