@@ -155,10 +155,20 @@ class LandingConfig(BaseModel):
     )
     climb_m_s: float = Field(0.5, gt=0.0)
     max_climb_m: float = Field(
-        5.0, ge=0.0, description="climb at most this far above where the marker was lost"
+        5.0,
+        ge=0.0,
+        description="climb at most this far above the lowest point the marker was lost at, and "
+        "never above where the landing began",
     )
     lost_give_up_s: float = Field(
         20.0, gt=0.0, description="unseen this long: position landing on the last estimate"
+    )
+
+    landing_timeout_s: float = Field(
+        150.0,
+        gt=0.0,
+        description="no touchdown this long after the landing began (search included): position "
+        "landing on the last estimate",
     )
 
     # -- touchdown and the loop

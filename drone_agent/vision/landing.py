@@ -163,6 +163,9 @@ class PrecisionLander:
         self._t0: float | None = None
         self._yaw: float | None = None
         self._last_seen_t: float | None = None
+        self._start_down: float | None = None  # where the landing began: the climbs' ceiling
+        # The lowest point the marker was lost at: a sighting during a climb does not move it up,
+        # or a pad seen in one frame of ten would ratchet the vehicle ever higher.
         self._lost_at_down: float | None = None
         self._search_t0 = 0.0
         self._last_estimate_event_t = -math.inf
@@ -255,6 +258,7 @@ class PrecisionLander:
         t = s.t_s
         if self._t0 is None:
             self._t0, self._yaw = t, s.yaw_rad
+            self._start_down = float(s.position_ned_m[2])
         assert self._yaw is not None
         dt = t - self._last_t if self._last_t is not None else 0.0
         self._last_t = t
@@ -270,6 +274,14 @@ class PrecisionLander:
             )
         if self.phase is LandingPhase.POSITION_LANDING:
             return self._step(s, np.zeros(3), False, None, height, events)
+        if t - self._t0 > c.landing_timeout_s:  # the battery budgets the landing, not the pad
+            return self._give_up(
+                s,
+                height,
+                events,
+                f"no touchdown in {c.landing_timeout_s:.0f} s: position landing on the last estimate",
+                "landing_timeout",
+            )
 
         # Below the blind height the pad overfills the fisheye: a partial H's centroid is off by
         # decimetres (Figure 7's spikes), so the descent finishes on the estimate held from above.
@@ -289,7 +301,6 @@ class PrecisionLander:
                     )
                 )
             self._last_seen_t = t
-            self._lost_at_down = None
             self.phase = LandingPhase.DESCENDING
         estimate = self.filter.estimate_ned_m
 
@@ -425,8 +436,11 @@ class PrecisionLander:
     ) -> float:
         """Down speed while the marker is unseen above the blind height; moves the phase on."""
         c = self.config
-        if self._lost_at_down is None:
-            self._lost_at_down = float(s.position_ned_m[2])
+        if self.phase is LandingPhase.DESCENDING:  # lost just now (NED: larger down is lower)
+            down = float(s.position_ned_m[2])
+            self._lost_at_down = (
+                down if self._lost_at_down is None else max(self._lost_at_down, down)
+            )
         if unseen >= c.lost_give_up_s:
             self._give_up(
                 s,
@@ -446,8 +460,10 @@ class PrecisionLander:
                         {"decision": "climb", **self._body(estimate, height)},
                     )
                 )
-            climbed = self._lost_at_down - float(s.position_ned_m[2])
-            return -c.climb_m_s if climbed < c.max_climb_m else 0.0
+            # No higher than the landing began: up there the pad was seen, higher it only shrinks.
+            assert self._lost_at_down is not None and self._start_down is not None
+            ceiling = max(self._lost_at_down - c.max_climb_m, self._start_down)
+            return -c.climb_m_s if float(s.position_ned_m[2]) > ceiling else 0.0
         if self.phase is not LandingPhase.HOLDING:
             self.phase = LandingPhase.HOLDING
             events.append(

@@ -163,6 +163,49 @@ def test_lost_marker_holds_then_climbs_then_gives_up(
     assert decisions == ["hold", "climb", "position_land"]
 
 
+def _flicker(sc: Scenario, seconds: float, every_s: float) -> float:
+    """The marker seen in one frame every ``every_s``; returns the highest point (least down)."""
+    top = sc.vehicle.pos[2]
+    for i in range(int(seconds / DT)):
+        sc.blind = i % int(every_s / DT) != 0
+        step = sc.run(DT, until_done=False)
+        assert not step.done
+        top = min(top, sc.vehicle.pos[2])
+    return top
+
+
+def test_a_marker_seen_now_and_then_does_not_ratchet_the_vehicle_up(
+    renderer: CameraRenderer, world: World
+) -> None:
+    # Each sighting ends a loss; the next loss must not climb max_climb_m above where that
+    # sighting happened (up in the climb), or a pad seen in one frame of 60 lifts the vehicle away.
+    cfg = LandingConfig(lost_climb_after_s=1.0, max_climb_m=2.0, lost_give_up_s=30.0)
+    sc = Scenario(renderer, world, cfg, (0.0, 0.0, -10.0))
+    while sc.lander.update(sc.sample(), []).height_m > 4.0:
+        sc.run(DT, until_done=False)
+    lost_down = sc.vehicle.pos[2]
+    top = _flicker(sc, 25.0, every_s=3.0)
+    assert lost_down - 2.1 < top < lost_down - 1.5  # climbed, but from the lowest loss only
+    # And never above where the landing began: higher up the pad only gets smaller.
+    high = Scenario(renderer, world, cfg.model_copy(update={"max_climb_m": 5.0}), (0, 0, -10.0))
+    high.run(0.5, until_done=False)
+    assert _flicker(high, 25.0, every_s=3.0) > high.truth[2] - 10.0 - 0.2  # the lag's overshoot
+
+
+def test_no_touchdown_within_the_landing_timeout_lands_by_position(
+    renderer: CameraRenderer, world: World
+) -> None:
+    cfg = LandingConfig(acquire_timeout_s=60.0, landing_timeout_s=8.0)
+    sc = Scenario(renderer, world, cfg, (0.0, 0.0, -10.0))
+    sc.blind = True
+    last = sc.run(30.0)
+    assert last.give_up and last.phase is LandingPhase.POSITION_LANDING
+    assert sc.vehicle.t == pytest.approx(8.0, abs=0.1)
+    (decision,) = sc.events(EventKind.LANDING_DECISION)
+    assert decision[2]["decision"] == "position_land"
+    assert decision[2]["reason"] == "landing_timeout"
+
+
 def test_reacquiring_resumes_the_descent(renderer: CameraRenderer, world: World) -> None:
     sc = Scenario(renderer, world, LandingConfig(), (0.0, 0.0, -6.0))
     sc.run(2.0, until_done=False)
