@@ -181,15 +181,16 @@ def test_a_marker_seen_now_and_then_does_not_ratchet_the_vehicle_up(
     # sighting happened (up in the climb), or a pad seen in one frame of 60 lifts the vehicle away.
     cfg = LandingConfig(lost_climb_after_s=1.0, max_climb_m=2.0, lost_give_up_s=30.0)
     sc = Scenario(renderer, world, cfg, (0.0, 0.0, -10.0))
-    while sc.lander.update(sc.sample(), []).height_m > 4.0:
-        sc.run(DT, until_done=False)
+    while sc.run(DT, until_done=False).height_m > 4.0:
+        pass
     lost_down = sc.vehicle.pos[2]
     top = _flicker(sc, 25.0, every_s=3.0)
     assert lost_down - 2.1 < top < lost_down - 1.5  # climbed, but from the lowest loss only
     # And never above where the landing began: higher up the pad only gets smaller.
     high = Scenario(renderer, world, cfg.model_copy(update={"max_climb_m": 5.0}), (0, 0, -10.0))
+    start_down = high.vehicle.pos[2]
     high.run(0.5, until_done=False)
-    assert _flicker(high, 25.0, every_s=3.0) > high.truth[2] - 10.0 - 0.2  # the lag's overshoot
+    assert _flicker(high, 25.0, every_s=3.0) > start_down - 0.2  # the lag's overshoot
 
 
 def test_no_touchdown_within_the_landing_timeout_lands_by_position(
