@@ -65,7 +65,23 @@ async def test_two_processes_share_telemetry_and_route_commands(
     await moved.expect(Command, lambda c: c.command_id == land_id)
     await moved.send(CommandResult(command_id=land_id, ok=True, state=AgentState.EMERGENCY_LANDING))
     await eventually(lambda: _status_is(one, did, land_id, "succeeded"))
-    assert expect(await one.viewer.get(f"/api/vehicles/{vid}"), 200)["status"] == "online"
+
+    # Process one no longer holds the link yet reads the vehicle as online from the one
+    # process two keeps (telemetry flows: with none, 0.4 s of silence is honestly stale).
+    async def pump() -> None:
+        while True:
+            await moved.send(moved.telemetry(delivery_id=did, state=AgentState.EMERGENCY_LANDING))
+            await asyncio.sleep(0.1)
+
+    async def online_on_one() -> bool:
+        found = expect(await one.viewer.get(f"/api/vehicles/{vid}"), 200)
+        return found["status"] == "online"
+
+    pumping = asyncio.create_task(pump())
+    try:
+        await eventually(online_on_one)
+    finally:
+        pumping.cancel()
     await watcher.close()
     await moved.close()
 
