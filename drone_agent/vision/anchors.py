@@ -29,6 +29,24 @@ class AnchorSpec:
     def per_location(self) -> int:
         return len(self.aspect_ratios) + 1
 
+    @classmethod
+    def for_input(cls, input_size: int) -> AnchorSpec:
+        """The spec of the SSDLite at a square ``input_size``: its six maps' sizes follow it."""
+        return cls(input_size=input_size, feature_sizes=feature_sizes_for(input_size))
+
+
+def feature_sizes_for(input_size: int) -> tuple[int, ...]:
+    """The sizes of SSDLite's stride-8, 16 and 32 maps and its three extra layers.
+
+    Every downsampling is a stride-2 3 × 3 convolution with padding 1, which rounds up.
+    """
+    sizes, n = [], input_size
+    for halving in range(8):
+        n = -(-n // 2)
+        if halving >= 2:
+            sizes.append(n)
+    return tuple(sizes)
+
 
 def make_anchors(spec: AnchorSpec | None = None) -> np.ndarray:
     """Anchors (N, 4) as (cx, cy, w, h), feature map by feature map, row-major, then per location."""

@@ -224,7 +224,7 @@ def load_onnx_weights(model: SSDLite, path: str) -> None:
 def train(args: argparse.Namespace) -> dict[str, object]:
     torch.manual_seed(args.seed)
     torch.set_num_threads(args.threads)
-    spec = AnchorSpec()
+    spec = AnchorSpec.for_input(args.input_size)
     anchors = make_anchors(spec)
     t0 = time.monotonic()
     data = build_dataset(args.seed, args.samples, spec.input_size, Path(args.cache_dir))
@@ -385,12 +385,21 @@ def main(argv: list[str] | None = None) -> None:
         "--init", help="start from this checkpoint (.pt, saved next to the data cache by a run)"
     )
     p.add_argument(
+        "--input-size",
+        type=int,
+        default=300,
+        help="the square network input, pixels (the whole frame is squashed to it; the maps "
+        "and anchors follow)",
+    )
+    p.add_argument(
         "--min-positives",
         type=int,
         default=3,
         help="anchors each pad teaches through at the least (1: SSD's best-anchor rule)",
     )
     args = parse_positive(p, argv, "samples", "epochs", "batch", "threads", "min_positives")
+    if args.input_size < 128:
+        p.error("--input-size must be at least 128")
     print(json.dumps(train(args)))
 
 

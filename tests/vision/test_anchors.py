@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
+import onnxruntime as ort
 
 from drone_agent.vision.anchors import (
     AnchorSpec,
@@ -12,6 +15,7 @@ from drone_agent.vision.anchors import (
     make_anchors,
     match,
 )
+from drone_agent.vision.detectors.ssd import DEFAULT_MODEL_PATH
 
 
 def test_anchor_layout() -> None:
@@ -63,3 +67,11 @@ def test_a_pad_smaller_than_every_anchor_still_teaches_through_several() -> None
     labels, _ = match(anchors, np.vstack([box, far]), np.zeros((2, 2), np.float32))
     pos = anchors[labels == 1]
     assert np.all((np.abs(pos[:, 0] - 0.52) < 0.05) | (pos[:, 0] > 0.85))
+
+
+def test_the_maps_follow_the_input_size_of_the_committed_network() -> None:
+    assert AnchorSpec.for_input(300) == AnchorSpec()  # the layout the 300 × 300 SSD was made with
+    size = json.loads(DEFAULT_MODEL_PATH.with_suffix(".json").read_text())["input_size"]
+    net = ort.InferenceSession(str(DEFAULT_MODEL_PATH), providers=["CPUExecutionProvider"])
+    scores, _ = net.run(None, {"image": np.zeros((1, 3, size, size), np.float32)})
+    assert scores.shape[1] == len(make_anchors(AnchorSpec.for_input(size)))
