@@ -150,7 +150,7 @@ async def test_lands_on_the_marker_by_vision_at_the_destination_and_at_home(rig:
         min(heights) <= 0.5 and len([h for h in heights if h <= 0.5]) >= 2
     )  # Figure 7's reference
     # The fake's frame and pose are paired by the agent's sped-up clock: while it still speeds
-    # toward the pad (kp 1.2: ~2.4 m/s from 2 m off) a loaded machine skews them by tens of
+    # toward the pad (kp 1.5: the 2.5 m/s limit from 2 m off) a loaded machine skews them by tens of
     # milliseconds, decimetres of transient estimate error; from 5 m down it is at rest.
     for b in estimates:
         error = horizontal_m(GeoPoint(lat=b["lat_deg"], lon=b["lon_deg"], alt_amsl=0), MARKER)

@@ -360,7 +360,7 @@ def test_a_gust_in_the_last_stage_holds_the_height_until_back_over_the_pad(
 ) -> None:
     sc = Scenario(renderer, world, LandingConfig(), (0.0, 0.0, -2.0))
     _down_to(sc, 0.28)  # the paper's last stage (0.3 m) used to descend whatever the error
-    sc.vehicle.vel[:2] = (1.5, 0.0)  # a gust carries it off
+    sc.vehicle.vel[:2] = (2.0, 0.0)  # a gust carries it off
     step = sc.run(DT, until_done=False)
     assert step.velocity_ned_m_s[2] == 0.0
     sc.run(0.5, until_done=False)
