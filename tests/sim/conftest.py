@@ -43,6 +43,10 @@ class GcsMonitor(threading.Thread):
         self.conn = mavutil.mavlink_connection(
             f"udpin:127.0.0.1:{port}", source_system=250, source_component=190
         )
+        # The GCS link streams several hundred datagrams a second at SPEED; a loaded CI machine can
+        # starve this thread for a moment, and the default 208 KiB buffer then drops what the test
+        # waits for (a late COMMAND_ACK is sent once). 4 MiB is net.core.rmem_max here.
+        self.conn.port.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4 << 20)
         self.messages: list[tuple[float, Any]] = []
         self._lock = threading.Lock()
         self._stopping = threading.Event()
