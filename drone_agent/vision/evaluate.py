@@ -195,10 +195,10 @@ def evaluate(
     negatives = tallies.get("no pad", Tally())
     false_on_empty = sum(1 for s in negatives.scores if s >= threshold)
     sweep = {}
-    for th in (0.3, 0.5, 0.6, 0.7, 0.8, 0.9):
+    for th in (0.3, 0.5, 0.6, 0.7, 0.8, 0.85, 0.89, 0.9, 0.95):
         tp_, tr_, _ = overall.at(th)
         fp_empty = sum(1 for s in negatives.scores if s >= th)
-        sweep[f"{th:.1f}"] = {
+        sweep[f"{th:g}"] = {
             "precision": round(tp_, 4),
             "recall": round(tr_, 4),
             "false_per_1000_negative_frames": round(1000.0 * fp_empty / negatives.frames, 2)

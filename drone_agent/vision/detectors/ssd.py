@@ -32,9 +32,11 @@ from drone_agent.vision.fisheye import FisheyeModel
 from drone_agent.vision.verifier import DEFAULT_VERIFIER_PATH, PadVerifier
 
 DEFAULT_MODEL_PATH = Path(__file__).resolve().parent.parent / "models" / "ssd_hpad.onnx"
-# The operating point (chosen on held-out seed 0, checked on seed 1): a pad whose crop shows
-# the H's outline needs the verifier's 0.8, one without it 0.8 / 0.9 = 0.89.
-SCORE_THRESHOLD = 0.8
+# The operating point, the lowest that keeps false detections within 1 per 1000 frames without a
+# pad on each of held-out seeds 0-2 (3000 frames each; checked on seed 3): a pad whose crop shows
+# the H's outline needs the verifier's 0.89, one without it 0.89 / 0.9 = 0.99. At 0.8 seed 1 had
+# 6 per 1000; the recall it costs is 0.83 -> 0.75.
+SCORE_THRESHOLD = 0.89
 NO_H_SHAPE_FACTOR = 0.9
 PRE_NMS_TOP = 200  # anchors that go into non-maximum suppression, best first
 
