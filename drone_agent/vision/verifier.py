@@ -43,7 +43,8 @@ def crops(image_bgr: np.ndarray, boxes: np.ndarray) -> np.ndarray:
     out = np.empty((len(np.reshape(boxes, (-1, 4))), CROP_SIZE, CROP_SIZE, 3), np.uint8)
     for k, (left, top, side) in enumerate(crop_windows(boxes)):
         x0, y0, n = int(left), int(top), int(side)
-        window = image_bgr[max(0, y0) : min(h, y0 + n), max(0, x0) : min(w, x0 + n)]
+        # Bounds clamped at 0 too: a negative end would slice from the far side of the frame.
+        window = image_bgr[max(0, y0) : max(0, min(h, y0 + n)), max(0, x0) : max(0, min(w, x0 + n))]
         if window.shape[0] < n or window.shape[1] < n:
             if window.size == 0:  # wholly outside the frame: nothing to see
                 out[k] = 0

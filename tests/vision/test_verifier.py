@@ -52,8 +52,9 @@ def test_a_crop_is_the_box_with_context_and_replicates_the_border() -> None:
     assert c.shape == (1, CROP_SIZE, CROP_SIZE, 3) and c.dtype == np.uint8
     assert c[0, :, : CROP_SIZE // 4].min() == 200 and c[0, :, -CROP_SIZE // 4 :].max() == 0
     # Past the frame's edge the last row/column repeats; wholly outside there is nothing.
-    edge = crops(image, np.array([[-40.0, -40.0, 20.0, 20.0], [2000, 2000, 2100, 2100]]))
-    assert edge[0].min() == 200 and edge[1].max() == 0
+    outside = [[2000, 2000, 2100, 2100], [10, -330, 370, -270], [-300, 10, -250, 300]]
+    edge = crops(image, np.array([[-40.0, -40.0, 20.0, 20.0], *outside]))
+    assert edge[0].min() == 200 and (edge[1:] == 0).all()
 
 
 def test_box_encoding_round_trips() -> None:
