@@ -345,6 +345,18 @@ def train(args: argparse.Namespace) -> dict[str, object]:
     return meta
 
 
+def has_bf16_matmul(cpuinfo: Path = Path("/proc/cpuinfo")) -> bool:
+    """Whether the CPU multiplies bfloat16 natively (AMX or AVX-512 BF16).
+
+    Without it autocast emulates bfloat16 and trains about twice as slowly as float32.
+    """
+    try:
+        flags = set(cpuinfo.read_text().split())
+    except OSError:
+        return False
+    return bool(flags & {"amx_bf16", "avx512_bf16"})
+
+
 def training_parser(
     doc: str | None, frames: tuple[str, int], epochs: int, batch: int, out: Path
 ) -> argparse.ArgumentParser:
@@ -358,7 +370,15 @@ def training_parser(
     p.add_argument("--batch", type=int, default=batch)
     p.add_argument("--lr", type=float, default=3e-3)
     p.add_argument("--threads", type=int, default=2, help="torch threads")
-    p.add_argument("--no-bf16", dest="bf16", action="store_false", help="train in float32 (slower)")
+    bf16 = p.add_mutually_exclusive_group()
+    bf16.add_argument(
+        "--bf16",
+        dest="bf16",
+        action="store_true",
+        default=has_bf16_matmul(),
+        help="bfloat16 autocast (the default on a CPU with bfloat16 matrix instructions)",
+    )
+    bf16.add_argument("--no-bf16", dest="bf16", action="store_false", help="train in float32")
     p.add_argument("--cache-dir", default=str(CACHE_DIR))
     p.add_argument("--out", default=str(out))
     return p

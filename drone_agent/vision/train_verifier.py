@@ -7,7 +7,7 @@ Steps: render ``--frames`` labelled training frames with :class:`SceneSampler`
 and pads than the SSD was trained on), run the committed SSD on each and
 keep its ``PROPOSALS`` best boxes, add jittered copies of the true boxes and
 a few random ones, label every box by its IoU with the pads (≥ 0.5 a pad,
-< 0.35 not, between: box regression only), cut the crops the runtime cuts
+< 0.35 not, between: box regression only; ``verifier.label_boxes``), cut the crops the runtime cuts
 (:func:`~drone_agent.vision.verifier.crops`), cache them under
 ``data/vision/``, then train a small CNN (binary cross-entropy on the label,
 smooth L1 on the box) with flips and quarter turns, and export
@@ -40,7 +40,6 @@ import torch
 import torch.nn.functional as F  # noqa: N812
 from torch import nn
 
-from drone_agent.vision.anchors import iou_matrix
 from drone_agent.vision.dataset import SceneSampler
 from drone_agent.vision.detectors.ssd import DEFAULT_MODEL_PATH, SsdDetector
 from drone_agent.vision.fisheye import CameraCalibration
@@ -51,15 +50,15 @@ from drone_agent.vision.verifier import (
     CROP_CONTEXT,
     CROP_SIZE,
     DEFAULT_VERIFIER_PATH,
+    NEG_IOU,
+    POS_IOU,
     REST_BOX,
-    crop_windows,
     crops,
-    encode_boxes,
+    label_boxes,
 )
 
 PROPOSALS = 10  # the SSD's best boxes per frame learnt from (the runtime verifies verify_top)
 PROPOSAL_THRESHOLD = 0.01
-POS_IOU, NEG_IOU = 0.5, 0.35
 HARD_PROBABILITY = 0.2
 # As many look-alike textures again as the scenes' 144 distractors: the false detections
 # the first verifiers let through were mostly M, N and W letters and ladders.
@@ -142,21 +141,7 @@ def _render_chunk(job: tuple[CropSource, int, int]) -> dict[str, np.ndarray]:
         proposals, _, _ = ssd.proposals(s.image, PROPOSAL_THRESHOLD, PROPOSALS)
         h, w = s.image.shape[:2]
         boxes = _frame_boxes(rng, proposals, s.boxes, (w, h))
-        label = np.zeros(len(boxes), np.int8)
-        target = np.zeros((len(boxes), 4), np.float32)
-        regress = np.zeros(len(boxes), bool)
-        if len(s.boxes):
-            iou = iou_matrix(boxes, s.boxes.astype(np.float64))
-            best = iou.max(axis=1)
-            label[best >= POS_IOU] = 1
-            label[(best >= NEG_IOU) & (best < POS_IOU)] = -1
-            regress = best >= NEG_IOU
-            target = encode_boxes(crop_windows(boxes), s.boxes[iou.argmax(axis=1)]).astype(
-                np.float32
-            )
-        if len(s.ignore):  # pads cut by the border: neither a pad nor not one
-            near = iou_matrix(boxes, s.ignore.astype(np.float64)).max(axis=1) >= 0.3
-            label[near & (label == 0)] = -1
+        label, target, regress = label_boxes(boxes, s.boxes, s.ignore)
         all_crops.append(crops(s.image, boxes))
         labels.append(label)
         targets.append(target)
@@ -346,6 +331,7 @@ def train(args: argparse.Namespace) -> dict[str, object]:
         "input": "BGR crops, uint8 / 255, NCHW (drone_agent.vision.verifier.crops)",
         "proposals": PROPOSALS,
         "proposal_threshold": PROPOSAL_THRESHOLD,
+        "iou": {"pad": POS_IOU, "not": NEG_IOU},
         "width": args.width,
         "seed": args.seed,
         "frames": args.frames,

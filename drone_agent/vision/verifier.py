@@ -10,7 +10,8 @@ rank pads above look-alikes far better than the SSD's own, which is what
 AP and the false detections per 1000 frames measure.
 
 Runtime: numpy, OpenCV and onnxruntime (no PyTorch). :func:`crops` is also
-what ``train_verifier`` trains on, so both stages always cut the same crops.
+what ``train_verifier`` trains on, so both stages always cut the same crops,
+and :func:`label_boxes` is what it calls a pad.
 """
 
 from __future__ import annotations
@@ -22,10 +23,15 @@ import cv2
 import numpy as np
 import onnxruntime as ort
 
+from drone_agent.vision.anchors import iou_matrix
+
 DEFAULT_VERIFIER_PATH = Path(__file__).with_name("models") / "h_verifier.onnx"
 CROP_SIZE = 48  # pixels of the square crop the network sees
 CROP_CONTEXT = 1.6  # crop side / the box's longer side
 BOX_SCALE = 0.25  # regression targets: corner offsets / crop side, divided by this
+# How training labels a box by its IoU with a pad (label_boxes): >= POS_IOU a pad, < NEG_IOU not,
+# between: the box is learnt, not the label.
+POS_IOU, NEG_IOU = 0.5, 0.35
 
 
 def crop_windows(boxes: np.ndarray) -> np.ndarray:
@@ -35,6 +41,30 @@ def crop_windows(boxes: np.ndarray) -> np.ndarray:
     left = np.round((b[:, 0] + b[:, 2] - side) / 2)
     top = np.round((b[:, 1] + b[:, 3] - side) / 2)
     return np.stack([left, top, side], axis=1)
+
+
+def label_boxes(
+    boxes: np.ndarray, pads: np.ndarray, ignore: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """What training makes of each box (N, 4): label (1 a pad, 0 not, -1 neither), box target, regress.
+
+    ``pads`` (P, 4), pixels; ``ignore`` (J, 4): pads cut by the border, neither a pad nor not one.
+    The target is the best pad's box in the crop's coordinates (:func:`encode_boxes`).
+    """
+    label = np.zeros(len(boxes), np.int8)
+    target = np.zeros((len(boxes), 4), np.float32)
+    regress = np.zeros(len(boxes), bool)
+    if len(pads):
+        iou = iou_matrix(boxes, pads.astype(np.float64))
+        best = iou.max(axis=1)
+        label[best >= NEG_IOU] = -1
+        label[best >= POS_IOU] = 1
+        regress = best >= NEG_IOU
+        target = encode_boxes(crop_windows(boxes), pads[iou.argmax(axis=1)]).astype(np.float32)
+    if len(ignore):
+        near = iou_matrix(boxes, ignore.astype(np.float64)).max(axis=1) >= 0.3
+        label[near & (label == 0)] = -1
+    return label, target, regress
 
 
 def crops(image_bgr: np.ndarray, boxes: np.ndarray) -> np.ndarray:

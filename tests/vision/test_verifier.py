@@ -21,6 +21,7 @@ from drone_agent.vision.verifier import (
     crops,
     decode_boxes,
     encode_boxes,
+    label_boxes,
 )
 
 from .conftest import marker_down
@@ -67,6 +68,27 @@ def test_box_encoding_round_trips() -> None:
     # No correction gives a square proposal back (to the crop's whole-pixel placement).
     square = np.hstack([proposals[:, :2], proposals[:, :2] + 40.0])
     assert np.abs(decode_boxes(crop_windows(square), np.zeros((20, 4))) - square).max() <= 1.0
+
+
+def test_training_labels_boxes_by_their_overlap_with_the_pads() -> None:
+    pad = np.array([[100.0, 100.0, 140.0, 140.0]])
+    boxes = np.array(
+        [
+            [102.0, 98.0, 141.0, 138.0],  # IoU 0.9: a pad
+            [90.0, 90.0, 150.0, 150.0],  # IoU 0.44: its box is learnt, not its label
+            [90.0, 90.0, 170.0, 170.0],  # IoU 0.25: not a pad
+            [300.0, 300.0, 340.0, 340.0],  # ground
+            [500.0, 20.0, 540.0, 60.0],  # on a pad cut by the border: neither
+        ]
+    )
+    ignore = np.array([[505.0, 0.0, 545.0, 55.0]])
+    label, target, regress = label_boxes(boxes, pad, ignore)
+    assert label.tolist() == [1, -1, 0, 0, -1]
+    assert regress.tolist() == [True, True, False, False, False]
+    windows = crop_windows(boxes[:2])
+    assert np.allclose(decode_boxes(windows, target[:2].astype(np.float64)), pad, atol=1e-3)
+    no_pad, _, none = label_boxes(boxes, np.zeros((0, 4)), np.zeros((0, 4)))
+    assert (no_pad == 0).all() and not none.any()
 
 
 @pytest.mark.parametrize("view", [(3.0, 0.2, -0.3), (8.0, 3.0, -2.0), (14.0, -5.0, 6.0)])

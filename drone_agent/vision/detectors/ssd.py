@@ -133,7 +133,14 @@ class SsdDetector(Detector):
         top = self.verify_top if self.verifier is not None else self.max_detections
         boxes_px, centers_px, scores = self.proposals(image_bgr, self.proposal_threshold, top)
         if self.verifier is not None and len(scores):
-            scores, boxes_px = self.verifier.score(image_bgr, boxes_px)
+            scores, verified = self.verifier.score(image_bgr, boxes_px)
+            # A loose proposal's centre moves with its corrected box; the SSD's own offset of the
+            # pad's centre from its box's (the fisheye's) stays.
+            centers_px = (
+                centers_px
+                + (verified[:, :2] + verified[:, 2:] - boxes_px[:, :2] - boxes_px[:, 2:]) / 2
+            )
+            boxes_px = verified
         gray = cv2.cvtColor(image_bgr, cv2.COLOR_BGR2GRAY) if self.refine else None
         out = []
         for k in np.flatnonzero(scores >= self.score_threshold):
