@@ -126,6 +126,12 @@ def test_the_h_test_finds_an_h_seen_obliquely(transform: np.ndarray) -> None:
     assert blobs[0].height_px == pytest.approx(float(np.hypot(*upright)), rel=0.1)
 
 
+def test_the_h_search_can_be_held_to_a_circle_round_a_guess() -> None:
+    image = _drawn(H_OUTLINE, np.array([[2.0, 1.2], [0.0, 2.0]]))  # centred on (150, 150)
+    assert find_h(image, oblique=True, near=(160.0, 145.0, 20.0))
+    assert find_h(image, oblique=True, near=(60.0, 150.0, 60.0)) == []
+
+
 def test_the_h_test_refuses_a_sheared_t() -> None:
     t = np.array([[0, 0], [42, 0], [42, 11], [26, 11], [26, 60], [16, 60], [16, 11], [0, 11]])
     assert find_h(_drawn(t.astype(float), np.array([[2.0, 1.0], [0.0, 2.0]])), oblique=True) == []

@@ -99,15 +99,12 @@ def undistorted_centroid(outline_px: np.ndarray, model: FisheyeModel) -> tuple[f
     """
     pts = np.asarray(outline_px, np.float64)
     seg = np.roll(pts, -1, axis=0) - pts
-    steps = np.maximum(1, np.ceil(np.hypot(*seg.T) / 2.0)).astype(
-        int
-    )  # densify: straight in pixels is curved on the plane
-    dense = np.concatenate(
-        [
-            p + seg[i] * np.arange(n)[:, None] / n
-            for i, (p, n) in enumerate(zip(pts, steps, strict=True))
-        ]
-    )
+    # Densify: straight in pixels is curved on the plane. Point k of segment i is
+    # pts[i] + seg[i] * k / steps[i], for k < steps[i].
+    steps = np.maximum(1, np.ceil(np.hypot(*seg.T) / 2.0)).astype(int)
+    i = np.repeat(np.arange(len(pts)), steps)
+    k = np.arange(len(i)) - np.repeat(np.cumsum(steps) - steps, steps)
+    dense = pts[i] + seg[i] * k[:, None] / steps[i][:, None]
     rays = model.pixel_to_ray(dense[:, 0], dense[:, 1])
     if np.any(rays[:, 2] < 0.17):
         return None
@@ -187,9 +184,16 @@ def _two_notches(contour: np.ndarray, hull: np.ndarray, hull_area: float) -> boo
 
 
 def _is_h(
-    contour: np.ndarray, min_area: float, oblique: bool = False
+    contour: np.ndarray,
+    min_area: float,
+    oblique: bool = False,
+    near: tuple[float, float, float] | None = None,
 ) -> tuple[float, tuple[float, float], float, float] | None:
-    """(score, centroid, length, angle) when the contour looks like an H (``oblique``: affine fit too)."""
+    """(score, centroid, length, angle) when the contour looks like an H (``oblique``: affine fit too).
+
+    ``near`` (x, y, radius): only a contour whose centroid lies within it, checked before the
+    costly template fits.
+    """
     if len(contour) < 8:
         return None
     area = cv2.contourArea(contour)
@@ -206,6 +210,8 @@ def _is_h(
     if moments is None:
         return None
     (cx, cy), cov = moments
+    if near is not None and math.hypot(cx - near[0], cy - near[1]) > near[2]:
+        return None
     rect_center, (w, h), angle = cv2.minAreaRect(contour)
     length, breadth = max(w, h), min(w, h)
     layout = 0.0
@@ -223,12 +229,17 @@ def _is_h(
 
 
 def find_h(
-    gray: np.ndarray, min_side_px: float = 10.0, levels: int = 4, oblique: bool = False
+    gray: np.ndarray,
+    min_side_px: float = 10.0,
+    levels: int = 4,
+    oblique: bool = False,
+    near: tuple[float, float, float] | None = None,
 ) -> list[HBlob]:
     """All H blobs of a grayscale image, best first, in its pixel coordinates.
 
     ``oblique`` also fits the template by an affine map: for a crop known to hold a pad (the
     SSD's refinement). On a whole frame it finds H's in hundreds of texture blobs.
+    ``near`` (x, y, radius px): only the H's centred within it (the rest cost the fits for nothing).
     """
     found: list[HBlob] = []
     img = gray
@@ -237,6 +248,11 @@ def find_h(
         if min(img.shape[:2]) < 32:
             break
         min_area = max(30.0, (min_side_px / scale) ** 2 * 0.15)
+        level_near = (
+            None
+            if near is None
+            else ((near[0] + 0.5) / scale - 0.5, (near[1] + 0.5) / scale - 0.5, near[2] / scale)
+        )
         for polarity in (cv2.THRESH_BINARY, cv2.THRESH_BINARY_INV):
             c = (
                 -15 if polarity == cv2.THRESH_BINARY else 15
@@ -244,7 +260,7 @@ def find_h(
             mask = cv2.adaptiveThreshold(img, 255, cv2.ADAPTIVE_THRESH_MEAN_C, polarity, 31, c)
             contours, _ = cv2.findContours(mask, cv2.RETR_LIST, cv2.CHAIN_APPROX_SIMPLE)
             for cnt in contours:
-                res = _is_h(cnt, min_area=min_area, oblique=oblique)
+                res = _is_h(cnt, min_area=min_area, oblique=oblique, near=level_near)
                 if res is None:
                     continue
                 score, (cx, cy), length, angle = res

@@ -192,7 +192,10 @@ def refine_center(
     if up != 1.0:
         crop = cv2.resize(crop, None, fx=up, fy=up, interpolation=cv2.INTER_LINEAR)
     best: tuple[float, tuple[float, float]] | None = None
-    for blob in find_h(crop, min_side_px=0.25 * side * up, oblique=True):
+    # Centroids further than 0.35 side from the guess are dropped below; the search stops at
+    # 0.5 side, which leaves room for the undistorted centroid's shift.
+    near = ((guess[0] - cx0 + 0.5) * up - 0.5, (guess[1] - cy0 + 0.5) * up - 0.5, 0.5 * side * up)
+    for blob in find_h(crop, min_side_px=0.25 * side * up, oblique=True, near=near):
         c = ((blob.center_px[0] + 0.5) / up - 0.5 + cx0, (blob.center_px[1] + 0.5) / up - 0.5 + cy0)
         if lens is not None:
             outline = (blob.outline_px + 0.5) / up - 0.5 + (cx0, cy0)
