@@ -136,8 +136,7 @@ async def test_full_delivery_through_the_rest_api(system: System, gcs: Gcs) -> N
         home_events = [e for e in done["events"] if e["body"].get("point") == "home"]
         assert "marker_detected" in [e["kind"] for e in home_events], story(done)
         # On the pad, as the landing bench counts it; its precision is the bench's to measure.
-        # The last metre is flown on the last fix, so the GPS wander of those seconds is in it
-        # (session 11: 0.57 m once in 23 runs, 0.02-0.12 m in the others).
+        # The last metre is flown on the last fix, so the GPS wander of those seconds is in it.
         d_n = world["position_ned_m"][0] - home["north_m"]
         d_e = world["position_ned_m"][1] - home["east_m"]
         h = math.radians(home["heading_deg"])
