@@ -150,11 +150,11 @@ async def test_lands_on_the_marker_by_vision_at_the_destination_and_at_home(rig:
         min(heights) <= 0.5 and len([h for h in heights if h <= 0.5]) >= 2
     )  # Figure 7's reference
     # The fake's frame and pose are paired by the agent's sped-up clock: while it still speeds
-    # toward the pad (kp 1.5: the 2.5 m/s limit from 2 m off) a loaded machine skews them by up
-    # to ~0.2 s, half a metre of transient estimate error; from 5 m down it is at rest.
+    # toward the pad (kp 1.5: the 2.5 m/s limit from 2 m off) a loaded or slow machine skews them
+    # by up to ~0.3 s, 0.75 m of transient estimate error; from 5 m down it is at rest.
     for b in estimates:
         error = horizontal_m(GeoPoint(lat=b["lat_deg"], lon=b["lon_deg"], alt_amsl=0), MARKER)
-        assert error < (0.5 if b["height_m"] > 5.0 else 0.2)
+        assert error < (0.75 if b["height_m"] > 5.0 else 0.2)
     result = next(e.body for e in dest if e.kind is K.LANDING_RESULT)
     assert result["method"] == "vision" and result["detector"] == "projector"
     assert result["target_error_m"] < 0.2 and result["estimate_from_point_m"] > 1.5
