@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
-import dataclasses
 import math
 import time
 from collections import deque
@@ -92,7 +91,6 @@ class LandingRun:
         self._task: asyncio.Task[None] | None = None
         self._stopping = False
         self._config = lander.config
-        self._last_t: float | None = None
         self._last_frame_at: float | None = None
         #: Mean time between detected frames in vehicle time (None before the second).
         self.frame_period_s: float | None = None
@@ -133,10 +131,12 @@ class LandingRun:
                 frame = await source.read(2.0)  # the newest frame: older ones were replaced
                 if frame is None:
                     continue
+                look = await self.camera.detect(frame)
+                # Paired once detected: the vehicle has been sampled past the exposure by then (or
+                # is sampled now), so its pose can be interpolated to the exposure.
                 sample = self._sample_at_exposure(frame.t_s, frame.stamped)
                 if sample is None:
                     continue
-                look = await self.camera.detect(frame)
                 self.frames += 1
                 self._pending = _Detected(sample, look.detections)
                 self._measure_frame_period(sample.t_s)
@@ -158,12 +158,24 @@ class LandingRun:
     def _sample_at_exposure(self, frame_t_s: float, stamped: bool) -> VehicleSample | None:
         """The vehicle as it was when the frame was taken: the attitude then is what geolocation needs.
 
+        Interpolated between the vehicle states sampled on either side of it: the control steps'
+        and, for a frame newer than all of them, the state now.
+
         ``frame_t_s`` is the frame's monotonic time: when it was taken (``stamped``), else when it
         arrived, ``camera_latency_s`` after it was taken.
         """
         taken_at = frame_t_s if stamped else frame_t_s - self._latency_s
-        older = [s for wall_s, s in self._history if wall_s <= taken_at]
-        return older[-1] if older else self.sample()
+        if not self._history or self._history[-1][0] < taken_at:
+            self.sample()  # the vehicle now, after the exposure: a pose to interpolate toward
+        before: tuple[float, VehicleSample] | None = None
+        for wall_s, s in self._history:  # oldest first
+            if wall_s > taken_at:
+                if before is None:
+                    return s
+                fraction = (taken_at - before[0]) / max(wall_s - before[0], 1e-9)
+                return before[1].towards(s, fraction)
+            before = (wall_s, s)
+        return before[1] if before is not None else None
 
     def _measure_frame_period(self, now: float) -> None:
         """How often a detected frame comes; the lost-marker timers are scaled to it.
@@ -195,19 +207,15 @@ class LandingRun:
             )
 
     def step(self, now: VehicleSample) -> LandingStep:
-        """One control step: the newest detected frame (with the state it was taken in), else ``now``.
+        """One control step on ``now``, with the newest detected frame's detections if one came.
 
-        Time only moves forward for the lander: a frame taken before the last step counts as seen now.
+        Those are geolocated from the pose the frame was taken in (``PrecisionLander.update``).
         """
         pending, self._pending = self._pending, None
-        if pending is not None:
-            sample = pending.sample
-            if self._last_t is not None and sample.t_s < self._last_t:
-                sample = dataclasses.replace(sample, t_s=self._last_t)
+        if pending is None:
+            step = self.lander.update(now, [])
         else:
-            sample = now
-        step = self.lander.update(sample, pending.detections if pending is not None else [])
-        self._last_t = sample.t_s
+            step = self.lander.update(now, pending.detections, seen=pending.sample)
         if step.detected:
             self.frames_detected += 1
             if self.first_detection_height_m is None and step.height_m is not None:

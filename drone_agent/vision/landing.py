@@ -36,6 +36,7 @@ from dataclasses import dataclass, field
 from enum import StrEnum
 from typing import Any
 
+import cv2
 import numpy as np
 
 from drone_agent.vision.config import LandingConfig, NotFoundPolicy
@@ -116,6 +117,29 @@ class VehicleSample:
     @property
     def yaw_rad(self) -> float:
         return math.atan2(self.R_ned_body[1, 0], self.R_ned_body[0, 0])
+
+    def towards(self, later: VehicleSample, fraction: float) -> VehicleSample:
+        """The vehicle ``fraction`` (0–1) of the way from this sample to ``later``.
+
+        Telemetry comes at the control rate, frames in between: geolocation wants the attitude
+        and position at the exposure, not at the sample before it (at 2.5 m/s a 20 ms old pose
+        is 5 cm off, and a 10°/s roll tilts the ray by 0.2°). Linear in time, position and
+        velocity; the rotation turns about its one axis (a slerp).
+        """
+        w = min(max(fraction, 0.0), 1.0)
+        turn, _ = cv2.Rodrigues(self.R_ned_body.T @ later.R_ned_body)
+        partial, _ = cv2.Rodrigues(turn * w)
+        if self.range_m is not None and later.range_m is not None:
+            range_m: float | None = self.range_m + w * (later.range_m - self.range_m)
+        else:
+            range_m = self.range_m if w < 0.5 else later.range_m
+        return VehicleSample(
+            self.t_s + w * (later.t_s - self.t_s),
+            self.position_ned_m + w * (later.position_ned_m - self.position_ned_m),
+            self.velocity_ned_m_s + w * (later.velocity_ned_m_s - self.velocity_ned_m_s),
+            self.R_ned_body @ partial,
+            range_m,
+        )
 
 
 LandingEvent = tuple[EventKind, str, dict[str, Any]]
@@ -252,7 +276,17 @@ class PrecisionLander:
 
     # ----------------------------------------------------------------- the step
 
-    def update(self, s: VehicleSample, detections: list[Detection]) -> LandingStep:
+    def update(
+        self, s: VehicleSample, detections: list[Detection], seen: VehicleSample | None = None
+    ) -> LandingStep:
+        """One control step with the vehicle ``s`` now and this step's detections.
+
+        ``seen``: the vehicle when the detections' frame was taken, if not now (a detector that
+        lags the control loop). The fix is geolocated from that pose and the rest of the step runs
+        on ``s``: the marker stays put in the navigation frame, so a fix from a frame some tens of
+        milliseconds old is a fix now, while a step run on that old pose would steer from where
+        the vehicle was.
+        """
         c = self.config
         events: list[LandingEvent] = []
         t = s.t_s
@@ -285,7 +319,12 @@ class PrecisionLander:
 
         # Below the blind height the pad overfills the fisheye: a partial H's centroid is off by
         # decimetres (Figure 7's spikes), so the descent finishes on the estimate held from above.
-        fix = self._fix(s, detections, height) if height > c.blind_height_m else None
+        fix = None
+        if height > c.blind_height_m:
+            at = s if seen is None else seen
+            fix = self._fix(
+                at, detections, height if seen is None else self._height(at, target_down)
+            )
         accepted = fix is not None and self.filter.update(t, fix, height)
         if accepted:
             if self._last_seen_t is None:

@@ -29,6 +29,9 @@ from skydrop_contracts.geo import GeoPoint, LocalProjection
 H_SPEED_M_S = 12.0
 V_SPEED_M_S = 4.0
 DISARM_AFTER_S = 0.5
+#: The vehicle has no landing gear (its centre of mass touches the surface), so its range finder
+#: sits this far above the centre of mass; the vision tests configure the lander to match.
+RANGEFINDER_ABOVE_COM_M = 0.1
 
 
 class FakeVehicle(Vehicle):
@@ -109,7 +112,7 @@ class FakeVehicle(Vehicle):
             armed=self.armed,
             in_air=self.in_air,
             landed_known=True,
-            range_m=max(0.1, height + 0.1) if height < 40 else None,
+            range_m=max(0.1, height + RANGEFINDER_ABOVE_COM_M) if height < 40 else None,
             mission_current=self.current,
             mission_total=len(self.items),
         )

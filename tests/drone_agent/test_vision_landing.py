@@ -40,7 +40,7 @@ from .conftest import (
     surface,
 )
 from .fake_camera import BlankSource, MarkerProjector
-from .fake_vehicle import FakeVehicle
+from .fake_vehicle import RANGEFINDER_ABOVE_COM_M, FakeVehicle
 
 #: The clock runs this much faster than real time; frames come at 60 Hz of real time.
 VISION_SPEEDUP = 8.0
@@ -68,15 +68,20 @@ async def make_rig(
     await vehicle.connect()
     outbox = await Outbox.open(tmp_path / "agent.sqlite3")
     calibration = CameraCalibration.load()
-    source = BlankSource(fail_after=fail_after)
 
     def pose() -> tuple[GeoPoint, np.ndarray] | None:
         st = vehicle.state()
         return None if st.position is None else (st.position, rotation_from_rpy(0.0, 0.0, 0.0))
 
-    detector = MarkerProjector(calibration, markers, pose)
+    source = BlankSource(fail_after=fail_after, pose=pose)
+    detector = MarkerProjector(calibration, markers, source.pose_of)
     agent_settings = fast_settings(
-        landing={"acquire_timeout_s": 3.0, **settings.pop("landing", {})}, **settings
+        landing={
+            "acquire_timeout_s": 3.0,
+            "rangefinder_position_body_m": (0.0, 0.0, -RANGEFINDER_ABOVE_COM_M),
+            **settings.pop("landing", {}),
+        },
+        **settings,
     )
     guide = VisionGuide(
         Camera(lambda: source, detector, idle_close_s=1.0),
@@ -132,7 +137,7 @@ async def test_lands_on_the_marker_by_vision_at_the_destination_and_at_home(rig:
     assert states[states.index("approach") + 1] == "precision_landing"
     assert "position_landing" not in states
     # On the marker, 2 m from the surveyed dp_n: the vision landing, not the point.
-    assert horizontal_m(landed_at[0], MARKER) < 0.2
+    assert horizontal_m(landed_at[0], MARKER) < 0.05
     assert horizontal_m(landed_at[0], DESTINATION) > 1.5
     events = await flight.events()
     dest = [e for e in events if e.body.get("point") == "destination"]
@@ -149,12 +154,12 @@ async def test_lands_on_the_marker_by_vision_at_the_destination_and_at_home(rig:
     assert (
         min(heights) <= 0.5 and len([h for h in heights if h <= 0.5]) >= 2
     )  # Figure 7's reference
-    # The fake's frame and pose are paired by the agent's sped-up clock: while it still speeds
-    # toward the pad (kp 1.5: the 2.5 m/s limit from 2 m off) a loaded or slow machine skews them
-    # by up to ~0.3 s, 0.75 m of transient estimate error; from 5 m down it is at rest.
+    # A perfect detector: each frame shows the pose it was taken in, and the agent pairs it with
+    # its pose interpolated to that instant, even while it speeds toward the pad at 2.5 m/s on a
+    # clock 8 times real time (a frame paired with the control step before it was 0.4 m off).
     for b in estimates:
         error = horizontal_m(GeoPoint(lat=b["lat_deg"], lon=b["lon_deg"], alt_amsl=0), MARKER)
-        assert error < (0.75 if b["height_m"] > 5.0 else 0.2)
+        assert error < 0.1
     result = next(e.body for e in dest if e.kind is K.LANDING_RESULT)
     assert result["method"] == "vision" and result["detector"] == "projector"
     assert result["target_error_m"] < 0.2 and result["estimate_from_point_m"] > 1.5
@@ -165,7 +170,7 @@ async def test_lands_on_the_marker_by_vision_at_the_destination_and_at_home(rig:
     home = [e for e in events if e.body.get("point") == "home"]
     assert K.MARKER_DETECTED in [e.kind for e in home]
     assert not [e for e in home if e.kind in (K.LANDING_ESTIMATE, K.LANDING_RESULT)]
-    assert horizontal_m(flight.vehicle.state().position, HOME) < 0.2  # type: ignore[arg-type]
+    assert horizontal_m(flight.vehicle.state().position, HOME) < 0.05  # type: ignore[arg-type]
     assert flight.vehicle.calls.count("start_offboard") == 2
     assert "land" not in flight.vehicle.calls  # both touchdowns by offboard descent
     assert rig.detector.frames > 20
@@ -258,7 +263,7 @@ def test_the_lost_marker_timers_follow_a_slow_camera() -> None:
     t = [0.0]
     calibration = CameraCalibration.load()
     guide = VisionGuide(
-        Camera(BlankSource, MarkerProjector(calibration, [], lambda: None)),
+        Camera(BlankSource, MarkerProjector(calibration, [], lambda image: None)),
         calibration,
         LandingConfig(lost_hold_after_s=0.5, lost_climb_after_s=3.0),
     )
@@ -301,7 +306,7 @@ def test_the_lander_runs_on_the_vehicles_clock(speed_factor: float) -> None:
         assert st.position is not None
         return st.position, rotation_from_rpy(0.0, 0.0, 0.0)
 
-    projector = MarkerProjector(calibration, [MARKER], pose)
+    projector = MarkerProjector(calibration, [MARKER], lambda image: pose())
     guide = VisionGuide(Camera(BlankSource, projector), calibration, LandingConfig())
     run = guide.begin(DESTINATION, state, lambda: wall[0])
     first = run.sample()

@@ -320,6 +320,48 @@ def test_a_far_false_detection_does_not_move_the_estimate(
     assert step.detected and np.linalg.norm(step.fix_ned_m[:2] - sc.truth[:2]) < 0.05
 
 
+def test_a_frame_from_an_older_pose_is_geolocated_from_that_pose(
+    renderer: CameraRenderer, world: World
+) -> None:
+    """A detector that lags: the fix comes from the pose the frame was taken in, the step from now."""
+    sc = Scenario(renderer, world, LandingConfig(filter=EstimateFilter.NONE), (3.0, -2.0, -8.0))
+    sc.run(1.0, until_done=False)
+    taken, detections = sc.sample(), sc.detections()
+    sc.vehicle.pos += np.array([0.5, 0.3, 0.0])  # 0.2 s later at 2.9 m/s
+    sc.vehicle.t += 0.2
+    now = sc.sample()
+    step = sc.lander.update(now, detections, seen=taken)
+    assert step.detected and np.linalg.norm(step.fix_ned_m[:2] - sc.truth[:2]) < 0.05
+    # ... and the step steers from where the vehicle is now.
+    assert step.offset_m == pytest.approx(
+        np.hypot(*(sc.truth[:2] - now.position_ned_m[:2])), abs=0.05
+    )
+    # The same detections taken as if seen now put the marker where the vehicle's move put it.
+    stale = sc.lander.update(now, detections)
+    assert np.linalg.norm(stale.fix_ned_m[:2] - sc.truth[:2] - [0.5, 0.3]) < 0.05
+
+
+def test_a_sample_between_two_is_interpolated_in_position_attitude_and_range() -> None:
+    a = VehicleSample.from_euler(10.0, (0.0, 0.0, -10.0), (1.0, 0.0, 0.0), 0.0, 0.1, 0.2, 9.8)
+    b = VehicleSample.from_euler(10.1, (0.2, 0.4, -10.6), (3.0, 2.0, 0.0), 0.2, 0.1, -0.4, 10.4)
+    mid = a.towards(b, 0.25)
+    assert mid.t_s == pytest.approx(10.025)
+    assert mid.position_ned_m == pytest.approx([0.05, 0.1, -10.15])
+    assert mid.velocity_ned_m_s == pytest.approx([1.5, 0.5, 0.0])
+    assert mid.range_m == pytest.approx(9.95)
+    # A quarter of the turn from a to b, about the turn's own axis (a slerp).
+    one = a.R_ned_body.T @ b.R_ned_body
+    quarter = a.R_ned_body.T @ mid.R_ned_body
+    angle = math.acos((np.trace(one) - 1) / 2)
+    assert math.acos((np.trace(quarter) - 1) / 2) == pytest.approx(angle / 4)
+    assert np.allclose(quarter @ quarter @ quarter @ quarter, one, atol=1e-9)
+    assert a.towards(b, 0.0).R_ned_body == pytest.approx(a.R_ned_body)
+    assert a.towards(b, 1.0).R_ned_body == pytest.approx(b.R_ned_body)
+    no_range = VehicleSample(b.t_s, b.position_ned_m, b.velocity_ned_m_s, b.R_ned_body, None)
+    assert a.towards(no_range, 0.3).range_m == 9.8  # the nearer reading when one is missing
+    assert a.towards(no_range, 0.7).range_m is None
+
+
 def test_vehicle_sample_from_telemetry(world: World) -> None:
     dest = world.marker_geo("destination")
     s = VehicleSample.from_geo(
