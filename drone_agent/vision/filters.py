@@ -25,14 +25,23 @@ import numpy as np
 
 from drone_agent.vision.config import EstimateFilter, LandingConfig
 
+#: The vehicle's time and NED position when a fix's frame was taken.
+SeenFrom = tuple[float, np.ndarray]
+
 
 class MarkerFilter(Protocol):
     def predict(self, t_s: float, position_ned_m: np.ndarray, velocity_ned_m_s: np.ndarray) -> None:
         """The vehicle at this control step (before this step's fix, if any)."""
         ...
 
-    def update(self, t_s: float, fix_ned_m: np.ndarray, height_m: float) -> bool:
-        """Fold in one fix; False when it was rejected as an outlier."""
+    def update(
+        self, t_s: float, fix_ned_m: np.ndarray, height_m: float, seen_from: SeenFrom | None = None
+    ) -> bool:
+        """Fold in one fix; False when it was rejected as an outlier.
+
+        ``seen_from``: the vehicle's time and position when the fix's frame was taken, when that
+        was before this step (a detector lagging the control loop).
+        """
         ...
 
     @property
@@ -48,7 +57,9 @@ class LatestFix:
     def predict(self, t_s: float, position_ned_m: np.ndarray, velocity_ned_m_s: np.ndarray) -> None:
         """The latest fix does not move."""
 
-    def update(self, t_s: float, fix_ned_m: np.ndarray, height_m: float) -> bool:
+    def update(
+        self, t_s: float, fix_ned_m: np.ndarray, height_m: float, seen_from: SeenFrom | None = None
+    ) -> bool:
         self._estimate = np.asarray(fix_ned_m, np.float64).copy()
         return True
 
@@ -91,13 +102,16 @@ class KalmanFix:
             self._p = self._p + np.eye(2) * self.q * max(0.0, t_s - self._t)
         self._t = t_s
 
-    def _measured(self, fix: np.ndarray) -> np.ndarray:
-        """The state the fix measures (north/east)."""
+    def _measured(self, fix: np.ndarray, seen_from: SeenFrom | None) -> np.ndarray:
+        """The state the fix measures (north/east): the marker stays put in NED, so an older
+        frame's fix measures it now as well."""
         return fix[:2]
 
-    def update(self, t_s: float, fix_ned_m: np.ndarray, height_m: float) -> bool:
+    def update(
+        self, t_s: float, fix_ned_m: np.ndarray, height_m: float, seen_from: SeenFrom | None = None
+    ) -> bool:
         fix = np.asarray(fix_ned_m, np.float64)
-        z = self._measured(fix)
+        z = self._measured(fix, seen_from)
         r = (self.r0 + self.r1 * max(height_m, 0.0)) ** 2
         if self._x is None:
             self._restart(t_s, z, r, float(fix[2]))
@@ -133,6 +147,7 @@ class RelativeKalman(KalmanFix):
     ) -> None:
         super().__init__(process_std_m_s, meas_std_m, meas_std_per_height)
         self._vehicle = np.zeros(2)
+        self._velocity = np.zeros(2)
 
     def predict(self, t_s: float, position_ned_m: np.ndarray, velocity_ned_m_s: np.ndarray) -> None:
         if self._x is not None:
@@ -141,9 +156,15 @@ class RelativeKalman(KalmanFix):
             )
         super().predict(t_s, position_ned_m, velocity_ned_m_s)
         self._vehicle = np.asarray(position_ned_m, np.float64)[:2].copy()
+        self._velocity = np.asarray(velocity_ned_m_s, np.float64)[:2].copy()
 
-    def _measured(self, fix: np.ndarray) -> np.ndarray:
-        return fix[:2] - self._vehicle
+    def _measured(self, fix: np.ndarray, seen_from: SeenFrom | None) -> np.ndarray:
+        if seen_from is None:
+            return fix[:2] - self._vehicle
+        # The offset when the frame was taken, carried to now by the velocity: positions of two
+        # instants would bring the GPS noise between them back in.
+        seen_t, seen_position = seen_from
+        return fix[:2] - seen_position[:2] - self._velocity * max(0.0, self._t - seen_t)
 
     @property
     def estimate_ned_m(self) -> np.ndarray | None:

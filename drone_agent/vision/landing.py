@@ -282,10 +282,9 @@ class PrecisionLander:
         """One control step with the vehicle ``s`` now and this step's detections.
 
         ``seen``: the vehicle when the detections' frame was taken, if not now (a detector that
-        lags the control loop). The fix is geolocated from that pose and the rest of the step runs
-        on ``s``: the marker stays put in the navigation frame, so a fix from a frame some tens of
-        milliseconds old is a fix now, while a step run on that old pose would steer from where
-        the vehicle was.
+        lags the control loop). The fix is geolocated from that pose and the filter told so (the
+        relative one carries the offset seen then to now by the velocity); the rest of the step
+        runs on ``s``, since a step run on the old pose would steer from where the vehicle was.
         """
         c = self.config
         events: list[LandingEvent] = []
@@ -325,7 +324,9 @@ class PrecisionLander:
             fix = self._fix(
                 at, detections, height if seen is None else self._height(at, target_down)
             )
-        accepted = fix is not None and self.filter.update(t, fix, height)
+        accepted = fix is not None and self.filter.update(
+            t, fix, height, None if seen is None else (seen.t_s, seen.position_ned_m)
+        )
         if accepted:
             if self._last_seen_t is None:
                 events.append(

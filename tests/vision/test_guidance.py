@@ -136,6 +136,36 @@ def test_relative_filter_is_immune_to_the_drift_of_the_position_estimate() -> No
     assert np.linalg.norm((absolute.estimate_ned_m - est_pos)[:2] - want) > 0.2
 
 
+def test_a_late_fix_reaches_the_relative_filter_without_the_position_noise_since_its_frame() -> (
+    None
+):
+    """A frame detected 0.1 s after it was taken: its offset is carried to now by the velocity.
+
+    The position estimate jumped 0.3 m in between (a GPS update); subtracting today's position
+    from the fix would put that jump into the relative estimate.
+    """
+    marker = np.array([1.0, 2.0, 0.0])
+    vel = np.array([0.5, 0.0, 0.2])
+    relative = RelativeKalman(0.05, 0.03, 0.012)
+    seen_t, seen_pos = 0.0, np.array([0.0, 0.0, -8.0])
+    relative.predict(seen_t, seen_pos, vel)
+    relative.update(seen_t, marker, 8.0)
+    jump = np.array([0.3, -0.3, 0.0])
+    now_t = 0.1
+    now_pos = seen_pos + vel * now_t + jump
+    relative.predict(now_t, now_pos, vel)
+    relative.update(now_t, marker, 8.0, seen_from=(seen_t, seen_pos))
+    # The offset the guidance flies on is the true one: marker - where the vehicle really is.
+    want = marker[:2] - (seen_pos + vel * now_t)[:2]
+    assert (relative.estimate_ned_m - now_pos)[:2] == pytest.approx(want, abs=1e-6)
+    naive = RelativeKalman(0.05, 0.03, 0.012)
+    naive.predict(seen_t, seen_pos, vel)
+    naive.update(seen_t, marker, 8.0)
+    naive.predict(now_t, now_pos, vel)
+    naive.update(now_t, marker, 8.0)
+    assert np.linalg.norm((naive.estimate_ned_m - now_pos)[:2] - want) > 0.1
+
+
 def test_filter_choice() -> None:
     assert isinstance(make_filter(LandingConfig(filter=EstimateFilter.NONE)), LatestFix)
     assert isinstance(make_filter(LandingConfig(filter=EstimateFilter.KALMAN)), KalmanFix)
