@@ -9,7 +9,10 @@ every control step the camera renders the true pose through a slightly wrong
 "true" lens (the agent keeps the nominal calibration), with varied blur,
 brightness and noise and the stream's JPEG compression; the detector finds the
 pad, the lander (EKF-like position and attitude with GPS drift, the range
-finder) steers; no MAVLink. Faster than real time.
+finder) steers; no MAVLink. Faster than real time. A frame's detections reach
+the lander ``--latency-steps`` control steps after it was taken (default one,
+50 ms: the agent's detector works in its own thread and the newest step takes
+its result), with the pose it was taken in, as in the agent.
 
 Figures: touchdown error (true centre of mass to true marker, horizontal);
 the paper's RMSE (each run's marker estimates L during the descent against the
@@ -37,6 +40,7 @@ import math
 import random
 import sys
 import time
+from collections import deque
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -50,7 +54,7 @@ from drone_agent.sim.sensors import GNSS_RECEIVERS, Estimator, Gps, NoiseConfig,
 from drone_agent.sim.wind import WindConfig, WindModel
 from drone_agent.sim.world import World
 from drone_agent.vision.config import DescentProfile, EstimateFilter, LandingConfig
-from drone_agent.vision.detectors import DETECTOR_NAMES, Detector, make_detector
+from drone_agent.vision.detectors import DETECTOR_NAMES, Detection, Detector, make_detector
 from drone_agent.vision.fisheye import CameraCalibration
 from drone_agent.vision.landing import LandingPhase, PrecisionLander, VehicleSample
 from drone_agent.vision.progress import Progress
@@ -133,6 +137,7 @@ def run_one(
     dt: float = 0.05,
     max_s: float = 240.0,
     noise: NoiseConfig | None = None,
+    latency_steps: int = 1,
 ) -> RunResult:
     m = world.marker("destination")
     m = dataclasses.replace(m, design=scn.design)
@@ -173,8 +178,11 @@ def run_one(
     lander = PrecisionLander(config, calibration, lander_guess)
     t0 = t
     in_view = found = 0
-    # height, this frame's fix, the estimate L, the navigation error (EKF position - truth)
-    log: list[tuple[float, np.ndarray | None, np.ndarray, np.ndarray]] = []
+    # per frame not yet detected: the pose it was taken in, its detections, the pad in view, the
+    # navigation error then (EKF position - truth: the frame its fix is in)
+    frames: deque[tuple[VehicleSample, list[Detection], bool, np.ndarray]] = deque()
+    # height, this step's fix, the estimate L, the navigation error now and at the fix's frame
+    log: list[tuple[float, np.ndarray | None, np.ndarray, np.ndarray, np.ndarray]] = []
     landed = gave_up = False
     while t - t0 < max_s:
         state = mc.state
@@ -190,15 +198,23 @@ def run_one(
             reading.distance_m if reading.valid else None,
         )
         frame = renderer.render(np.array(state.position_ned_m), R_true, t)
-        detections = detector.detect(frame)
-        step = lander.update(sample, detections)
-        if renderer.project_marker("destination", np.array(state.position_ned_m), R_true).visible:
+        visible = renderer.project_marker(
+            "destination", np.array(state.position_ned_m), R_true
+        ).visible
+        nav_error = np.array(est.position_ned_m[:2]) - np.array(state.position_ned_m[:2])
+        frames.append((sample, detector.detect(frame), visible, nav_error))
+        if len(frames) > latency_steps:
+            seen, detections, visible, seen_nav_error = frames.popleft()
+            step = lander.update(sample, detections, seen=None if seen is sample else seen)
+        else:
+            step = lander.update(sample, [])
+            visible, seen_nav_error = False, nav_error
+        if visible:  # the pad was in the frame this step's detections come from
             in_view += 1
             found += step.detected
         if step.estimate_ned_m is not None and step.height_m is not None:
             fix = step.fix_ned_m[:2] if step.fix_ned_m is not None else None
-            nav_error = np.array(est.position_ned_m[:2]) - np.array(state.position_ned_m[:2])
-            log.append((step.height_m, fix, step.estimate_ned_m[:2], nav_error))
+            log.append((step.height_m, fix, step.estimate_ned_m[:2], nav_error, seen_nav_error))
         if step.give_up:
             gave_up = True
             target = _position_landing_target(step.estimate_ned_m, lander_guess)
@@ -222,6 +238,7 @@ def run_one(
     nav = np.array([e[3] for e in log]).reshape(-1, 2)
     seen = np.array([e[1] is not None for e in log], bool)
     fx = np.array([e[1] for e in log if e[1] is not None]).reshape(-1, 2)
+    fx_nav = np.array([e[4] for e in log if e[1] is not None]).reshape(-1, 2)
     descent = heights <= start_height_m + 0.5
     near = heights <= 0.5
 
@@ -229,9 +246,9 @@ def run_one(
         """RMSE of the descent's estimates about the mean of those between 0 and 0.5 m height."""
         return _rmse(values[descent] - values[near].mean(axis=0)) if near.any() else float("nan")
 
-    # Fixes and the estimate against the marker where the navigation frame put it at that instant
+    # Fixes and the estimate against the marker where the navigation frame put it at their instant
     # (an EKF position off by d puts everything it sees off by d too): the vision and the filter.
-    fix_errors = fx - (marker[:2] + nav[seen])
+    fix_errors = fx - (marker[:2] + fx_nav)
     estimate_errors = (es - marker[:2] - nav)[descent]
     return RunResult(
         scenario=scn,
@@ -389,7 +406,15 @@ def bench(
     with Progress(args.runs, label) as bar:
         for i in range(args.runs):
             scn = Scenario.draw(args.seed * 100_000 + i)
-            r = run_one(scn, world, calibration, detector, config, noise=args.noise)
+            r = run_one(
+                scn,
+                world,
+                calibration,
+                detector,
+                config,
+                noise=args.noise,
+                latency_steps=args.latency_steps,
+            )
             results.append(r)
             state = "yes" if r.landed else ("gave up" if r.gave_up else "no")
             print(
@@ -467,6 +492,12 @@ def main(argv: list[str] | None = None) -> int:
         "--set filter_process_std_m_s=0.2",
     )
     p.add_argument(
+        "--latency-steps",
+        type=int,
+        default=1,
+        help="control steps (50 ms each) from a frame to its detections reaching the lander",
+    )
+    p.add_argument(
         "--compare",
         action="store_true",
         help="also run every profile x filter on the same scenarios",
@@ -477,6 +508,8 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     if args.runs < 1:
         p.error("--runs must be at least 1")
+    if not 0 <= args.latency_steps <= 20:
+        p.error("--latency-steps must be within 0..20")
     args.noise = GNSS_RECEIVERS[args.gnss]
     try:
         overrides = _overrides(args.set)
@@ -510,6 +543,7 @@ def main(argv: list[str] | None = None) -> int:
         "detector": detector.name,
         "kp": list(config.kp),
         "gnss": args.gnss,
+        "latency_steps": args.latency_steps,
         "settings": overrides,
         "height_bands": height_bands(results),
     }

@@ -36,7 +36,7 @@ def test_one_run_lands_on_the_marker_and_ends_with_the_figures(
     assert out["runs"] == 1 and out["runs_on_marker"] == 1
     assert out["touchdown_error_max_m"] < 0.3
     assert 0.0 < out["true_rmse_m"] < 0.3
-    assert out["settings"] == {"acquire_timeout_s": 12}
+    assert out["settings"] == {"acquire_timeout_s": 12} and out["latency_steps"] == 1
     bands = {(b["from_m"], b["to_m"]): b for b in out["height_bands"]}
     low, high = bands[(1.0, 3.0)], bands[(6.0, 11.0)]
     assert low["fixes"] > 0 and high["fixes"] > 0
@@ -90,6 +90,7 @@ def test_height_bands_pool_every_run_by_height() -> None:
         ["--set", "no_such_setting=1"],
         ["--set", "acquire_timeout_s"],
         ["--set", "acquire_timeout_s=-3"],
+        ["--latency-steps", "-1"],
     ],
 )
 def test_bad_arguments_are_refused(bad: list[str]) -> None:
