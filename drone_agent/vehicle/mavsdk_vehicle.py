@@ -39,6 +39,7 @@ from skydrop_contracts.enums import GpsFix
 from skydrop_contracts.geo import GeoPoint
 
 from .base import FlightMode, MissionItem, Result, Vehicle, VehicleState
+from .range_finder import RangeFinderReadings
 
 log = structlog.get_logger(__name__)
 
@@ -104,6 +105,7 @@ class MavsdkVehicle(Vehicle):
         self._mode_wait_s = mode_switch_wait_s
         self._mavsdk: Mavsdk | None = None
         self._state = VehicleState()
+        self._ranges = RangeFinderReadings()
         self._tasks: list[asyncio.Task[None]] = []
         self._mode_changed = asyncio.Event()
         self._release_timeout_s = release_timeout_s
@@ -283,9 +285,11 @@ class MavsdkVehicle(Vehicle):
         )
 
     def _on_distance(self, d: Any) -> None:
-        value = d.current_distance_m
-        valid = not math.isnan(value) and d.minimum_distance_m <= value <= d.maximum_distance_m
-        self._update(range_m=value if valid else None)
+        self._update(
+            range_m=self._ranges.update(
+                d.current_distance_m, d.minimum_distance_m, d.maximum_distance_m
+            )
+        )
 
     async def close(self) -> None:
         for task in self._tasks:
