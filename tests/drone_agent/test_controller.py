@@ -188,6 +188,17 @@ async def test_a_new_delivery_is_accepted_after_a_failed_one(flight: Flight) -> 
     assert S.FAILED not in {e.state for e in second}
 
 
+async def test_a_take_off_right_after_a_landing_disarms_first_and_arms_afresh(
+    flight: Flight,
+) -> None:
+    """Landed and still armed (PX4 disarms by itself seconds after touchdown, and a mission
+    started in that window dies with it, as against PX4 main's SIH): disarm, then arm anew."""
+    flight.vehicle.armed = True
+    await fly_to(flight, S.ENROUTE)
+    calls = flight.vehicle.calls
+    assert calls.index("disarm") < calls.index("arm") < calls.index("start_mission")
+
+
 async def test_assignment_while_flying_is_refused(flight: Flight) -> None:
     await fly_to(flight, S.ENROUTE)
     await flight.assign(assignment(delivery_id=8))

@@ -6,7 +6,8 @@ simulator's camera and lands by vision with the product's default landing
 settings (the parcel is dropped within 0.5 m of the marker). ``SKYDROP_E2E_AUTOPILOT``
 points the full-delivery test at an external autopilot instead (see
 README.md, "Agent"): ``SKYDROP_E2E_AUTOPILOT_HOME=lat,lon,alt_amsl`` is then
-its home (default: PX4 SIH's own, 47.397742,8.545594,489.4).
+its home (default: PX4 SIH's own, 47.397742,8.545594,489.4); the operator commands test runs
+against it as well, observing it through its GCS link (``SKYDROP_E2E_AUTOPILOT_GCS_PORT``).
 """
 
 from __future__ import annotations
@@ -128,7 +129,13 @@ def flat_route(home: GeoPoint) -> list[GeoPoint]:
 
 
 async def truth(autopilot: Autopilot) -> dict[str, Any]:
-    """The simulator's ground truth (true position, mode, touchdowns, releases)."""
+    """The simulator's ground truth (true position, mode, touchdowns, releases).
+
+    An external autopilot has none: there it is what the autopilot reports of itself (position,
+    velocity, time, on the ground; ``MavlinkObserver``).
+    """
+    if autopilot.observer is not None:
+        return autopilot.observer.view()
     assert autopilot.truth_port is not None, "ground truth needs the simulator"
     async with httpx.AsyncClient(timeout=5) as c:
         r = await c.get(f"http://127.0.0.1:{autopilot.truth_port}/truth")

@@ -8,24 +8,64 @@ from typing import Any
 
 from pymavlink import mavutil
 
+from skydrop_contracts.geo import GeoPoint
 from tests.support.system import Gcs, System, default_route
 
-from .conftest import FLIGHT_TIMEOUT_S, Drone, horizontal, launch, settled_drift_m, truth
+from .conftest import (
+    EXTERNAL,
+    FLIGHT_TIMEOUT_S,
+    Drone,
+    external_home,
+    external_world,
+    flat_route,
+    horizontal,
+    launch,
+    settled_drift_m,
+    truth,
+)
 
 PX4_MAIN_AUTO = 4
 PX4_AUTO_RTL = 5
+#: "A little way along the first leg": this far from home.
+ALONG_M = 5.0
+
+
+async def moved(drone: Drone, start: list[float], metres: float, within_s: float) -> bool:
+    """Whether the vehicle gets ``metres`` (horizontally) from ``start`` within ``within_s``."""
+    deadline = asyncio.get_running_loop().time() + within_s
+    while asyncio.get_running_loop().time() < deadline:
+        if horizontal((await truth(drone.autopilot))["position_ned_m"], start) > metres:
+            return True
+        await asyncio.sleep(0.05)
+    return False
+
+
+def route() -> list[GeoPoint]:
+    return flat_route(external_home()) if EXTERNAL else default_route()
+
+
+async def on_the_ground(drone: Drone, within_s: float = 10.0) -> dict[str, Any]:
+    """The vehicle once it is on the ground (an autopilot's own landed state can lag the agent's)."""
+    deadline = asyncio.get_running_loop().time() + within_s
+    while not (t := await truth(drone.autopilot))["on_ground"]:
+        assert asyncio.get_running_loop().time() < deadline, f"still in the air: {t}"
+        await asyncio.sleep(0.05)
+    return t
 
 
 async def enroute(gcs: Gcs, drone: Drone) -> dict[str, Any]:
-    delivery = await gcs.plan_delivery(drone.vehicle.id, default_route())
+    delivery = await gcs.plan_delivery(drone.vehicle.id, route())
     await gcs.start(delivery["id"])
     await gcs.wait_agent_state(delivery["id"], "enroute", 60, drone.processes)
-    await asyncio.sleep(0.6)  # a little way along the first leg
+    assert await moved(drone, [0.0, 0.0, 0.0], ALONG_M, 60), "it never left home"
     return delivery
 
 
 async def test_hold_resume_return_home_and_land_now(system: System, gcs: Gcs) -> None:
-    drone = await launch(system, gcs, "drone-1")
+    """Also against an external autopilot (``SKYDROP_E2E_AUTOPILOT``), seen through its telemetry."""
+    drone = await launch(
+        system, gcs, "drone-1", external_ok=True, world=external_world(system, route())
+    )
     delivery = await enroute(gcs, drone)
     did = delivery["id"]
 
@@ -38,10 +78,7 @@ async def test_hold_resume_return_home_and_land_now(system: System, gcs: Gcs) ->
     await gcs.command(did, "resume")
     await gcs.wait_agent_state(did, "enroute", 20, drone.processes)
     moving_from = (await truth(drone.autopilot))["position_ned_m"]
-    await asyncio.sleep(0.5)
-    assert (
-        horizontal((await truth(drone.autopilot))["position_ned_m"], moving_from) > 1.0
-    )  # flying again
+    assert await moved(drone, moving_from, 1.0, 10.0), "not flying again"
 
     await gcs.command(did, "return_home")
     done = await gcs.wait_delivery(
@@ -52,12 +89,9 @@ async def test_hold_resume_return_home_and_land_now(system: System, gcs: Gcs) ->
         drone.processes,
     )
     assert done["parcel"]["status"] == "returned"
-    at_home = await truth(drone.autopilot)
-    assert (
-        at_home["on_ground"]
-        and math.hypot(*at_home["position_ned_m"][:2]) < 3.0
-        and not at_home["releases"]
-    )
+    at_home = await on_the_ground(drone)
+    assert math.hypot(*at_home["position_ned_m"][:2]) < 3.0, at_home
+    assert not at_home.get("releases")  # the parcel stays on board (the sim knows)
     assert [c["status"] for c in done["commands"]] == ["succeeded"] * 4
 
     # From the pad again: land now lands where it is and ends the delivery.
@@ -71,10 +105,9 @@ async def test_hold_resume_return_home_and_land_now(system: System, gcs: Gcs) ->
         FLIGHT_TIMEOUT_S,
         drone.processes,
     )
-    down = await truth(drone.autopilot)
-    assert down["on_ground"]
+    down = await on_the_ground(drone)
     assert horizontal(down["position_ned_m"], where) < 12.0  # where it was, not home or the roof
-    assert math.hypot(*down["position_ned_m"][:2]) > 5.0
+    assert math.hypot(*down["position_ned_m"][:2]) > ALONG_M
     assert [c["action"] for c in ended["commands"]] == ["start", "land"]
 
 

@@ -39,6 +39,7 @@ from typing import Any, Literal
 from uuid import uuid4
 
 import httpx
+from pymavlink import mavutil
 
 from drone_agent.sim.world import DEFAULT_WORLD_PATH, World
 from scripts.demo import example_route
@@ -298,6 +299,35 @@ def default_route(world_path: Path = DEFAULT_WORLD_PATH) -> list[GeoPoint]:
     return example_route(world_path)
 
 
+class MavlinkObserver:
+    """What an external autopilot reports of itself on its GCS link (PX4 SITL sends it to UDP 14550).
+
+    The tests' stand-in for the simulator's ground truth: ``view()`` has the same keys as the
+    sim's ``/truth`` for position, velocity, time and being on the ground, in PX4's local frame
+    (NED metres about its EKF origin, the home it booted at).
+    """
+
+    def __init__(self, port: int) -> None:
+        self._conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=251)
+
+    def view(self) -> dict[str, Any]:
+        while self._conn.recv_match(blocking=False) is not None:
+            pass  # keep only the newest of each message
+        pos = self._conn.messages.get("LOCAL_POSITION_NED")
+        ext = self._conn.messages.get("EXTENDED_SYS_STATE")
+        if pos is None or ext is None:
+            raise RuntimeError("no LOCAL_POSITION_NED / EXTENDED_SYS_STATE from the autopilot yet")
+        return {
+            "time_s": pos.time_boot_ms / 1000.0,
+            "position_ned_m": [pos.x, pos.y, pos.z],
+            "velocity_ned_m_s": [pos.vx, pos.vy, pos.vz],
+            "on_ground": ext.landed_state == mavutil.mavlink.MAV_LANDED_STATE_ON_GROUND,
+        }
+
+    def close(self) -> None:
+        self._conn.close()
+
+
 @dataclass
 class Autopilot:
     """A MAVLink autopilot the agent can reach: a simulator process, or an external one."""
@@ -310,6 +340,8 @@ class Autopilot:
     truth_port: int | None = None  # the sim's HTTP truth endpoint (true pose, marker positions)
     camera_port: int | None = None  # the sim's MJPEG camera stream
     camera_world: Path | None = None  # an external autopilot's world, rendered from its pose
+    #: An external autopilot's own view of itself, from its GCS link (no ground truth there).
+    observer: MavlinkObserver | None = None
 
     @property
     def camera_url(self) -> str | None:
@@ -339,6 +371,7 @@ class System:
         self.processes: list[Process] = []
         self._pg_db: str | None = None
         self._clients: list[httpx.AsyncClient] = []
+        self._observers: list[MavlinkObserver] = []
 
     async def __aenter__(self) -> System:
         self.root.mkdir(parents=True, exist_ok=True)
@@ -352,6 +385,8 @@ class System:
     async def close(self) -> None:
         for client in self._clients:
             await client.aclose()
+        for observer in self._observers:
+            observer.close()
         await asyncio.gather(*(p.stop() for p in reversed(self.processes)), return_exceptions=True)
         if self._pg_db is not None:
             await asyncio.to_thread(_drop_postgres_db, self._pg_db)
@@ -424,7 +459,11 @@ class System:
         """
         external = os.environ.get("SKYDROP_E2E_AUTOPILOT")
         if external:
-            return Autopilot(agent_url=external, camera_world=world)
+            observer = MavlinkObserver(
+                int(os.environ.get("SKYDROP_E2E_AUTOPILOT_GCS_PORT", "14550"))
+            )
+            self._observers.append(observer)
+            return Autopilot(agent_url=external, camera_world=world, observer=observer)
         return await self.start_sim(name, world=world, extra=extra)
 
     async def start_sim(

@@ -62,7 +62,16 @@ class _TakeoffBase(_MissionPhase):
 
     async def _arm_and_start(self) -> Trigger | None:
         vehicle = self.ctx.vehicle
-        if not vehicle.state().armed:
+        st = vehicle.state()
+        must_arm = not st.armed
+        if st.armed and st.landed_known and not st.in_air:
+            # Just landed (a delivery right after the last one): PX4 disarms a landed vehicle by
+            # itself within seconds (COM_DISARM_LAND) and the mission started now dies with it.
+            result = await vehicle.disarm()
+            if not result.ok:
+                return await self.failed("disarm before a new take-off", result)
+            must_arm = True
+        if must_arm:
             if vehicle.state().flight_mode not in ARMABLE_MODES:
                 # PX4 refuses to arm in the land mode it stays in after a touchdown.
                 result = await self.ctx.command_mode(HOLD_MODES, vehicle.hold())
