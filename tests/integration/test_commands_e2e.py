@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import asyncio
-import math
 from typing import Any
 
 from pymavlink import mavutil
@@ -53,12 +52,18 @@ async def on_the_ground(drone: Drone, within_s: float = 10.0) -> dict[str, Any]:
     return t
 
 
-async def enroute(gcs: Gcs, drone: Drone) -> dict[str, Any]:
+async def enroute(gcs: Gcs, drone: Drone) -> tuple[dict[str, Any], list[float]]:
+    """A delivery started and a little way along its first leg; and where it took off.
+
+    Where it took off is its home: an external autopilot's local frame keeps the origin it booted
+    at while its home moves to wherever it last armed (tests run one after another on it).
+    """
+    home = (await truth(drone.autopilot))["position_ned_m"]
     delivery = await gcs.plan_delivery(drone.vehicle.id, route())
     await gcs.start(delivery["id"])
     await gcs.wait_agent_state(delivery["id"], "enroute", 60, drone.processes)
-    assert await moved(drone, [0.0, 0.0, 0.0], ALONG_M, 60), "it never left home"
-    return delivery
+    assert await moved(drone, home, ALONG_M, 60), "it never left home"
+    return delivery, home
 
 
 async def test_hold_resume_return_home_and_land_now(system: System, gcs: Gcs) -> None:
@@ -66,7 +71,7 @@ async def test_hold_resume_return_home_and_land_now(system: System, gcs: Gcs) ->
     drone = await launch(
         system, gcs, "drone-1", external_ok=True, world=external_world(system, route())
     )
-    delivery = await enroute(gcs, drone)
+    delivery, home = await enroute(gcs, drone)
     did = delivery["id"]
 
     hold = await gcs.command(did, "hold")
@@ -90,12 +95,12 @@ async def test_hold_resume_return_home_and_land_now(system: System, gcs: Gcs) ->
     )
     assert done["parcel"]["status"] == "returned"
     at_home = await on_the_ground(drone)
-    assert math.hypot(*at_home["position_ned_m"][:2]) < 3.0, at_home
+    assert horizontal(at_home["position_ned_m"], home) < 3.0, at_home
     assert not at_home.get("releases")  # the parcel stays on board (the sim knows)
     assert [c["status"] for c in done["commands"]] == ["succeeded"] * 4
 
     # From the pad again: land now lands where it is and ends the delivery.
-    second = await enroute(gcs, drone)
+    second, home = await enroute(gcs, drone)
     where = (await truth(drone.autopilot))["position_ned_m"]
     await gcs.command(second["id"], "land")
     ended = await gcs.wait_delivery(
@@ -107,21 +112,28 @@ async def test_hold_resume_return_home_and_land_now(system: System, gcs: Gcs) ->
     )
     down = await on_the_ground(drone)
     assert horizontal(down["position_ned_m"], where) < 12.0  # where it was, not home or the roof
-    assert math.hypot(*down["position_ned_m"][:2]) > ALONG_M
+    assert horizontal(down["position_ned_m"], home) > ALONG_M
     assert [c["action"] for c in ended["commands"]] == ["start", "land"]
 
 
 async def test_mode_change_from_a_second_mavlink_client_makes_the_agent_yield(
     system: System, gcs: Gcs
 ) -> None:
-    drone = await launch(system, gcs, "drone-1")
-    assert drone.autopilot.gcs_port is not None
-    pilot = mavutil.mavlink_connection(
-        f"udpin:127.0.0.1:{drone.autopilot.gcs_port}", source_system=250, source_component=190
+    """Also against an external autopilot, whose GCS link the observer holds: the pilot sends there."""
+    drone = await launch(
+        system, gcs, "drone-1", external_ok=True, world=external_world(system, route())
     )
+    observer = drone.autopilot.observer
+    if observer is not None:
+        pilot = observer.connection
+    else:
+        assert drone.autopilot.gcs_port is not None
+        pilot = mavutil.mavlink_connection(
+            f"udpin:127.0.0.1:{drone.autopilot.gcs_port}", source_system=250, source_component=190
+        )
     try:
         await asyncio.to_thread(pilot.wait_heartbeat, timeout=10)
-        delivery = await enroute(gcs, drone)
+        delivery, home = await enroute(gcs, drone)
         # A second GCS (or a pilot) sends the vehicle home: PX4 custom mode AUTO.RTL.
         pilot.mav.command_long_send(
             pilot.target_system, 1, mavutil.mavlink.MAV_CMD_DO_SET_MODE, 0,
@@ -132,12 +144,18 @@ async def test_mode_change_from_a_second_mavlink_client_makes_the_agent_yield(
         assert change["body"]["flight_mode"] == "RETURN_TO_LAUNCH"
 
         # The agent does not fight it: the autopilot stays in its return until it has landed at home.
+        # From the return on (an external autopilot's heartbeat on its GCS link comes at 1 Hz).
+        deadline = asyncio.get_running_loop().time() + 5.0
+        while (t := await truth(drone.autopilot))["nav_state"] != "AUTO_RTL":
+            assert asyncio.get_running_loop().time() < deadline, t
+            await asyncio.sleep(0.1)
         modes = set()
-        while not (t := await truth(drone.autopilot))["on_ground"]:
+        while not t["on_ground"]:
             modes.add(t["nav_state"])
             await asyncio.sleep(0.1)
+            t = await truth(drone.autopilot)
         assert modes <= {"AUTO_RTL", "AUTO_LAND"}, modes
-        assert math.hypot(*t["position_ned_m"][:2]) < 3.0
+        assert horizontal(t["position_ned_m"], home) < 3.0
         ended = await gcs.wait_delivery(
             delivery["id"],
             lambda d: d["status"] == "aborted",
@@ -147,4 +165,5 @@ async def test_mode_change_from_a_second_mavlink_client_makes_the_agent_yield(
         )
         assert ended["parcel"]["status"] != "delivered"
     finally:
-        pilot.close()
+        if observer is None:
+            pilot.close()

@@ -41,6 +41,7 @@ from uuid import uuid4
 import httpx
 from pymavlink import mavutil
 
+from drone_agent.sim.autopilot.modes import NavState
 from drone_agent.sim.world import DEFAULT_WORLD_PATH, World
 from scripts.demo import example_route
 from skydrop_contracts.geo import GeoPoint
@@ -303,29 +304,58 @@ class MavlinkObserver:
     """What an external autopilot reports of itself on its GCS link (PX4 SITL sends it to UDP 14550).
 
     The tests' stand-in for the simulator's ground truth: ``view()`` has the same keys as the
-    sim's ``/truth`` for position, velocity, time and being on the ground, in PX4's local frame
-    (NED metres about its EKF origin, the home it booted at).
+    sim's ``/truth`` for position, velocity, time, being on the ground and the navigation state,
+    in PX4's local frame (NED metres about its EKF origin, the home it booted at).
     """
 
     def __init__(self, port: int) -> None:
-        self._conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=251)
+        #: Also a second MAVLink client of the autopilot (a pilot's GCS) for the tests to send from.
+        self.connection = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=251)
+        self._heartbeat: Any = None
+
+    def _drain(self, wait_s: float) -> None:
+        """Take in what has arrived (waiting up to ``wait_s`` for more); the newest of each counts."""
+        deadline = time.monotonic() + wait_s
+        while True:
+            remaining = deadline - time.monotonic()
+            # pymavlink's timeout=0 returns before reading anything: no timeout when not waiting.
+            msg = self.connection.recv_match(
+                blocking=remaining > 0, timeout=remaining if remaining > 0 else None
+            )
+            if msg is None:
+                return
+            if msg.get_type() == "HEARTBEAT" and msg.get_srcComponent() == 1:
+                self._heartbeat = msg  # the autopilot's, not another component's
 
     def view(self) -> dict[str, Any]:
-        while self._conn.recv_match(blocking=False) is not None:
-            pass  # keep only the newest of each message
-        pos = self._conn.messages.get("LOCAL_POSITION_NED")
-        ext = self._conn.messages.get("EXTENDED_SYS_STATE")
-        if pos is None or ext is None:
-            raise RuntimeError("no LOCAL_POSITION_NED / EXTENDED_SYS_STATE from the autopilot yet")
+        self._drain(0.0)
+        if self._heartbeat is None:  # drained by a wait_heartbeat on the same connection
+            self._heartbeat = self.connection.messages.get("HEARTBEAT")
+        deadline = time.monotonic() + 5.0  # the landed state and heartbeat come at 1 Hz
+        while not (
+            "LOCAL_POSITION_NED" in self.connection.messages
+            and "EXTENDED_SYS_STATE" in self.connection.messages
+            and self._heartbeat is not None
+        ):
+            if time.monotonic() > deadline:
+                raise RuntimeError("no position, landed state or heartbeat from the autopilot")
+            self._drain(0.5)
+        pos = self.connection.messages["LOCAL_POSITION_NED"]
+        ext = self.connection.messages["EXTENDED_SYS_STATE"]
+        mode = self._heartbeat.custom_mode
+        main, sub = (mode >> 16) & 0xFF, (mode >> 24) & 0xFF
         return {
             "time_s": pos.time_boot_ms / 1000.0,
             "position_ned_m": [pos.x, pos.y, pos.z],
             "velocity_ned_m_s": [pos.vx, pos.vy, pos.vz],
             "on_ground": ext.landed_state == mavutil.mavlink.MAV_LANDED_STATE_ON_GROUND,
+            "nav_state": next(
+                (s.name for s in NavState if s.value == (main, sub)), f"{main}.{sub}"
+            ),
         }
 
     def close(self) -> None:
-        self._conn.close()
+        self.connection.close()
 
 
 @dataclass
