@@ -124,7 +124,9 @@ describe("live store", () => {
   it("an autopilot link that is down at first sight raises an alarm", () => {
     const h = harness();
     h.store.ingest([tm(4, telemetry(1, 47, { autopilot_connected: false }))], 0);
-    expect(h.store.alarms.list()).toMatchObject([{ kind: "autopilot_link", vehicleId: 4 }]);
+    expect(h.store.alarms.list()).toMatchObject([{ kind: "autopilot_link", vehicleId: 4, message: "autopilot not connected" }]);
+    h.store.ingest([tm(4, telemetry(2, 47, { autopilot_connected: true })), tm(4, telemetry(3, 47, { autopilot_connected: false }))], 0);
+    expect(h.store.alarms.list()).toMatchObject([{ kind: "autopilot_link", vehicleId: 4, message: "autopilot link lost", restoredAt: null }]);
   });
 
   it("an offline vehicle's last telemetry raises no autopilot alarm", () => {

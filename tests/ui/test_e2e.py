@@ -67,7 +67,7 @@ def test_operator_flies_a_delivery_end_to_end(
     form.get_by_label("Weight (kg)").fill("1.8")
     form.get_by_role("button", name="Register parcel").click()
     page.get_by_role("link", name="Plan its delivery").click()
-    page.get_by_label("Vehicle").select_option(str(vehicle.id))
+    page.get_by_label("Vehicle", exact=True).select_option(str(vehicle.id))
     points = page.get_by_role("table", name="Delivery points").locator("tbody tr[data-point]")
     expect(points).to_have_count(1)  # the vehicle's home pad
     page.get_by_label("Altitude for new points (m AMSL)").fill(str(home.alt_amsl + 30))

@@ -205,10 +205,13 @@ export class LiveStore {
     if (before === up) return;
     book.set(id, up);
     const at = new Date();
+    // An autopilot already down when this page first hears of the vehicle is worth an alarm
+    // too, but it was never seen up here, so it is "not connected" rather than "lost".
     const firstSightDown = before === undefined && kind === "autopilot_link";
     const changed = up
       ? this.alarms.restore(kind, id, at)
-      : (before === true || firstSightDown) && this.alarms.raise(kind, id, message, at);
+      : (before === true && this.alarms.raise(kind, id, message, at)) ||
+        (firstSightDown && this.alarms.raise(kind, id, "autopilot not connected", at));
     if (changed) this.emitAlarms();
   }
 
