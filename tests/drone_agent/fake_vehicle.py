@@ -58,6 +58,10 @@ class FakeVehicle(Vehicle):
         self.battery_pct = battery_pct
         self.connected = False
         self.refuse_mission_switches = 0
+        #: Items PX4 would not accept (passed outside NAV_MC_ALT_RAD): each is flown past, on
+        #: along its leg, until the mission is entered again (PX4 then issues it afresh).
+        self.fly_past_items: list[int] = []
+        self._flying_past: tuple[float, float] | None = None  # direction (north, east)
         self.gripper_fails = False
         self.gripper_released = False
         self.refuse: set[str] = set()
@@ -139,6 +143,9 @@ class FakeVehicle(Vehicle):
             self.refuse_mission_switches -= 1
             return Result.success()  # PX4: "accepted", yet the mode does not change
         self._enter(FlightMode.MISSION)
+        if self._flying_past is not None:
+            self._flying_past = None
+            self.fly_past_items.remove(self.current)
         return Result.success()
 
     async def arm(self) -> Result:
@@ -240,11 +247,17 @@ class FakeVehicle(Vehicle):
             n, e = self.proj.project(item.point.lat, item.point.lon)
             if item.command is NavCommand.TAKEOFF:
                 n, e = self.n, self.e
+            if self._flying_past is not None:
+                dn, de = self._flying_past
+                return (self.n + dn, self.e + de, item.point.alt_amsl)
             if (
                 self.current < len(self.items)
                 and math.hypot(n - self.n, e - self.e) <= item.acceptance_radius_m
                 and abs(item.point.alt_amsl - self.alt) < 0.5
             ):
+                if self.current in self.fly_past_items:
+                    self._flying_past = self._leg_direction(index)
+                    return (n, e, item.point.alt_amsl)
                 self.current += 1
             return (n, e, item.point.alt_amsl)
         if self.mode is FlightMode.HOLD:
@@ -256,6 +269,17 @@ class FakeVehicle(Vehicle):
                 return (0.0, 0.0, max(self.alt, self.home.alt_amsl + 15.0))
             return (0.0, 0.0, self.home.alt_amsl - 1.0)
         return None
+
+    def _leg_direction(self, index: int) -> tuple[float, float]:
+        """Unit (north, east) of the leg that ends at item ``index`` (north if it has none)."""
+        n1, e1 = self.proj.project(self.items[index].point.lat, self.items[index].point.lon)
+        n0, e0 = (
+            self.proj.project(self.items[index - 1].point.lat, self.items[index - 1].point.lon)
+            if index > 0
+            else (0.0, 0.0)
+        )
+        h = math.hypot(n1 - n0, e1 - e0)
+        return ((n1 - n0) / h, (e1 - e0) / h) if h > 1e-6 else (1.0, 0.0)
 
     def _move_towards(self, goal: tuple[float, float, float], dt: float) -> None:
         dn, de, dz = goal[0] - self.n, goal[1] - self.e, goal[2] - self.alt

@@ -6,6 +6,7 @@ import asyncio
 
 import pytest
 
+from drone_agent.mission.phases.flight import PassedItemWatch
 from drone_agent.mission.phases.landing import PositionLandingPhase
 from drone_agent.vehicle.base import FlightMode
 from skydrop_contracts.enums import AgentState as S
@@ -278,6 +279,40 @@ async def test_agent_restart_in_the_air_holds_and_reports(vehicle, outbox, clock
         assert reached[:3] == [0, 1, 2]  # no item reported twice across the restart
     finally:
         await second.stop()
+
+
+async def test_an_item_flown_past_unaccepted_is_flown_again(flight: Flight) -> None:
+    """PX4 left a waypoint passed 3 m too high as current and crept on along the leg."""
+    flight.vehicle.fly_past_items = [1]
+    await fly_to(flight, S.ENROUTE)
+    await flight.wait_state(S.COMPLETED)
+    [warning] = await flight.bodies(K.WARNING)
+    assert warning["index"] == 1
+    calls = flight.vehicle.calls
+    assert calls[calls.index("hold") + 1] == "start_mission"  # re-entered: the item afresh
+    reached = [b["index"] for b in await flight.bodies(K.WAYPOINT_REACHED)]
+    assert reached == [0, 1, 2, 0, 1, 2]  # out and back, each item once
+    assert "hold" not in await flight.states()
+
+
+async def test_an_item_the_autopilot_never_accepts_is_left_to_the_operator(flight: Flight) -> None:
+    flight.vehicle.fly_past_items = [1, 1, 1]
+    await fly_to(flight, S.ENROUTE)
+    await flight.wait_state(S.HOLD)
+    messages = [e.message for e in await flight.events() if e.kind is K.WARNING]
+    assert len(messages) == 3 and "holding" in messages[-1], messages
+    await flight.wait_for(lambda: flight.vehicle.mode is FlightMode.HOLD, what="the hold")
+    assert flight.vehicle.in_air
+
+
+def test_a_waypoint_passed_wide_or_still_ahead_is_not_flown_past() -> None:
+    watch = PassedItemWatch(near_m=5.0, away_m=15.0)
+    # Passing 8 m to the side of it: never near, so PX4 is still flying to it.
+    assert not any(watch.passed(1, d) for d in (40.0, 20.0, 8.0, 20.0, 40.0))
+    watch.reset()
+    assert not any(watch.passed(2, d) for d in (30.0, 10.0, 2.0, 10.0))  # not far enough yet
+    assert watch.passed(2, 17.5)
+    assert not watch.passed(3, 30.0)  # the next item: a new approach
 
 
 @pytest.mark.parametrize(

@@ -23,9 +23,8 @@ from typing import Any
 import httpx
 import pytest
 
-from drone_agent.sim.world import DEFAULT_WORLD_PATH
 from skydrop_contracts.geo import GeoPoint, LocalProjection
-from tests.support.system import Agent, Autopilot, Gcs, System, Vehicle
+from tests.support.system import Agent, Autopilot, Gcs, System, Vehicle, default_route
 from tests.support.tcp_proxy import TcpProxy
 
 SPEED = float(os.environ.get("SKYDROP_E2E_SPEED", "5"))
@@ -33,7 +32,17 @@ EXTERNAL = os.environ.get("SKYDROP_E2E_AUTOPILOT")
 #: Wall-clock budget of one delivery at the default speed (generous: 2 shared cores).
 FLIGHT_TIMEOUT_S = 420.0 if EXTERNAL else 150.0
 
-pytestmark = [pytest.mark.e2e, pytest.mark.slow]
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Every scenario here is e2e and slow (a conftest's ``pytestmark`` would mark nothing); an
+    external autopilot flies in real time, so its scenarios outlast the suite's 300 s limit."""
+    here = Path(__file__).parent
+    for item in items:
+        if here in item.path.parents:
+            item.add_marker(pytest.mark.e2e)
+            item.add_marker(pytest.mark.slow)
+            if EXTERNAL:
+                item.add_marker(pytest.mark.timeout(3 * FLIGHT_TIMEOUT_S))
 
 
 @dataclass
@@ -72,11 +81,15 @@ async def launch(
 ) -> Drone:
     """A registered vehicle, its autopilot (sim, or the external one) and its agent, online.
 
-    ``world``: what an external autopilot's camera sees (see ``external_world``).
+    ``external_ok``: the scenario can fly the external autopilot when there is one
+    (``SKYDROP_E2E_AUTOPILOT``); ``world`` is then what its camera sees (default: pads on
+    ``delivery_route()``'s ends, see ``external_world``).
     """
     if external_ok and EXTERNAL:
         home = external_home()
-        autopilot = await system.start_autopilot(world=world or DEFAULT_WORLD_PATH)
+        autopilot = await system.start_autopilot(
+            world=world or external_world(system, delivery_route())
+        )
     else:
         args = list(sim_args)
         if home is not None:
@@ -97,14 +110,18 @@ def external_home() -> GeoPoint:
     return GeoPoint(lat=lat, lon=lon, alt_amsl=alt)
 
 
-def external_world(system: System, route: Sequence[GeoPoint]) -> Path | None:
+def delivery_route() -> list[GeoPoint]:
+    """A single vehicle's delivery: the demo's route on the simulator, ``flat_route`` from an
+    external autopilot's home."""
+    return flat_route(external_home()) if EXTERNAL else default_route()
+
+
+def external_world(system: System, route: Sequence[GeoPoint]) -> Path:
     """For an external autopilot: flat ground at its home with H pads on dp_1 and dp_n.
 
     PX4 SIH has no camera; the agent renders this world from the pose PX4 reports
     (``render://``), so the vision landing runs against PX4 as it does on the simulator.
     """
-    if not EXTERNAL:
-        return None
     home, dest = route[0], route[-1]
     path = system.root / "external_world.toml"
     path.write_text(
@@ -141,6 +158,16 @@ async def truth(autopilot: Autopilot) -> dict[str, Any]:
         r = await c.get(f"http://127.0.0.1:{autopilot.truth_port}/truth")
         r.raise_for_status()
         return r.json()  # type: ignore[no-any-return]
+
+
+async def nav_state_reached(drone: Drone, nav_state: str, within_s: float = 5.0) -> dict[str, Any]:
+    """The truth once the autopilot is in ``nav_state`` (on an external autopilot's GCS link the
+    heartbeat that carries it comes at 1 Hz)."""
+    deadline = asyncio.get_running_loop().time() + within_s
+    while (t := await truth(drone.autopilot))["nav_state"] != nav_state:
+        assert asyncio.get_running_loop().time() < deadline, f"not {nav_state}: {t}"
+        await asyncio.sleep(0.1)
+    return t
 
 
 def states(delivery: dict[str, Any]) -> list[str]:

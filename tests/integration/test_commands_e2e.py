@@ -7,18 +7,15 @@ from typing import Any
 
 from pymavlink import mavutil
 
-from skydrop_contracts.geo import GeoPoint
-from tests.support.system import Gcs, System, default_route
+from tests.support.system import Gcs, System
 
 from .conftest import (
-    EXTERNAL,
     FLIGHT_TIMEOUT_S,
     Drone,
-    external_home,
-    external_world,
-    flat_route,
+    delivery_route,
     horizontal,
     launch,
+    nav_state_reached,
     settled_drift_m,
     truth,
 )
@@ -39,10 +36,6 @@ async def moved(drone: Drone, start: list[float], metres: float, within_s: float
     return False
 
 
-def route() -> list[GeoPoint]:
-    return flat_route(external_home()) if EXTERNAL else default_route()
-
-
 async def on_the_ground(drone: Drone, within_s: float = 10.0) -> dict[str, Any]:
     """The vehicle once it is on the ground (an autopilot's own landed state can lag the agent's)."""
     deadline = asyncio.get_running_loop().time() + within_s
@@ -59,7 +52,7 @@ async def enroute(gcs: Gcs, drone: Drone) -> tuple[dict[str, Any], list[float]]:
     at while its home moves to wherever it last armed (tests run one after another on it).
     """
     home = (await truth(drone.autopilot))["position_ned_m"]
-    delivery = await gcs.plan_delivery(drone.vehicle.id, route())
+    delivery = await gcs.plan_delivery(drone.vehicle.id, delivery_route())
     await gcs.start(delivery["id"])
     await gcs.wait_agent_state(delivery["id"], "enroute", 60, drone.processes)
     assert await moved(drone, home, ALONG_M, 60), "it never left home"
@@ -68,9 +61,7 @@ async def enroute(gcs: Gcs, drone: Drone) -> tuple[dict[str, Any], list[float]]:
 
 async def test_hold_resume_return_home_and_land_now(system: System, gcs: Gcs) -> None:
     """Also against an external autopilot (``SKYDROP_E2E_AUTOPILOT``), seen through its telemetry."""
-    drone = await launch(
-        system, gcs, "drone-1", external_ok=True, world=external_world(system, route())
-    )
+    drone = await launch(system, gcs, "drone-1", external_ok=True)
     delivery, home = await enroute(gcs, drone)
     did = delivery["id"]
 
@@ -120,9 +111,7 @@ async def test_mode_change_from_a_second_mavlink_client_makes_the_agent_yield(
     system: System, gcs: Gcs
 ) -> None:
     """Also against an external autopilot, whose GCS link the observer holds: the pilot sends there."""
-    drone = await launch(
-        system, gcs, "drone-1", external_ok=True, world=external_world(system, route())
-    )
+    drone = await launch(system, gcs, "drone-1", external_ok=True)
     observer = drone.autopilot.observer
     if observer is not None:
         pilot = observer.connection
@@ -132,7 +121,12 @@ async def test_mode_change_from_a_second_mavlink_client_makes_the_agent_yield(
             f"udpin:127.0.0.1:{drone.autopilot.gcs_port}", source_system=250, source_component=190
         )
     try:
-        await asyncio.to_thread(pilot.wait_heartbeat, timeout=10)
+        if (
+            observer is not None
+        ):  # its thread receives: once it has a heartbeat, the pilot has a target
+            await asyncio.to_thread(observer.view)
+        else:
+            await asyncio.to_thread(pilot.wait_heartbeat, timeout=10)
         delivery, home = await enroute(gcs, drone)
         # A second GCS (or a pilot) sends the vehicle home: PX4 custom mode AUTO.RTL.
         pilot.mav.command_long_send(
@@ -145,10 +139,7 @@ async def test_mode_change_from_a_second_mavlink_client_makes_the_agent_yield(
 
         # The agent does not fight it: the autopilot stays in its return until it has landed at home.
         # From the return on (an external autopilot's heartbeat on its GCS link comes at 1 Hz).
-        deadline = asyncio.get_running_loop().time() + 5.0
-        while (t := await truth(drone.autopilot))["nav_state"] != "AUTO_RTL":
-            assert asyncio.get_running_loop().time() < deadline, t
-            await asyncio.sleep(0.1)
+        t = await nav_state_reached(drone, "AUTO_RTL")
         modes = set()
         while not t["on_ground"]:
             modes.add(t["nav_state"])

@@ -9,15 +9,13 @@ from __future__ import annotations
 import math
 
 from skydrop_contracts.geo import GeoPoint, LocalProjection
-from tests.support.system import Gcs, System, default_route, wait_until
+from tests.support.system import Gcs, System, wait_until
 
 from .conftest import (
     EXTERNAL,
     FLIGHT_TIMEOUT_S,
     assert_events_once_and_complete,
-    external_home,
-    external_world,
-    flat_route,
+    delivery_route,
     kinds,
     launch,
     states,
@@ -54,10 +52,8 @@ def distance_to_route_m(point: GeoPoint, route: list[GeoPoint]) -> float:
 
 
 async def test_full_delivery_through_the_rest_api(system: System, gcs: Gcs) -> None:
-    route = flat_route(external_home()) if EXTERNAL else default_route()
-    drone = await launch(
-        system, gcs, "drone-1", external_ok=True, world=external_world(system, route)
-    )
+    route = delivery_route()
+    drone = await launch(system, gcs, "drone-1", external_ok=True)
     delivery = await gcs.plan_delivery(drone.vehicle.id, route)
     started = await gcs.start(delivery["id"])
     assert started["command"]["status"] == "pending"

@@ -1,4 +1,8 @@
-"""Scenarios 3, 4, 5 and 7: link cut, GCS restart, agent restart, two vehicles at once."""
+"""Scenarios 3, 4, 5 and 7: link cut, GCS restart, agent restart, two vehicles at once.
+
+The first three also run against an external autopilot (``SKYDROP_E2E_AUTOPILOT``, see
+conftest.py), seen through its own telemetry; two vehicles need two simulators.
+"""
 
 from __future__ import annotations
 
@@ -13,7 +17,10 @@ from tests.support.tcp_proxy import TcpProxy
 from .conftest import (
     FLIGHT_TIMEOUT_S,
     assert_events_once_and_complete,
+    delivery_route,
+    horizontal,
     launch,
+    nav_state_reached,
     settled_drift_m,
     states,
     story,
@@ -26,14 +33,16 @@ ENDED = ("completed", "returned", "aborted", "failed")
 async def test_link_cut_for_20_s_mid_flight_loses_no_event(system: System, gcs: Gcs) -> None:
     proxy = await TcpProxy.start("127.0.0.1", gcs.port)
     try:
-        drone = await launch(system, gcs, "drone-1", proxy=proxy)
-        delivery = await gcs.plan_delivery(drone.vehicle.id, default_route())
+        drone = await launch(system, gcs, "drone-1", proxy=proxy, external_ok=True)
+        delivery = await gcs.plan_delivery(drone.vehicle.id, delivery_route())
         await gcs.start(delivery["id"])
         await gcs.wait_agent_state(delivery["id"], "enroute", 60, drone.processes)
         proxy.cut()
+        at_cut = (await truth(drone.autopilot))["position_ned_m"]
         await asyncio.sleep(20.0)
         flown = await truth(drone.autopilot)
-        assert flown["releases"] or not flown["on_ground"], (
+        # Only the simulator counts releases; on any autopilot the vehicle flew on.
+        assert flown.get("releases") or horizontal(flown["position_ned_m"], at_cut) > 10.0, (
             "the delivery stopped while the link was down"
         )
         proxy.restore()
@@ -59,8 +68,8 @@ async def test_link_cut_for_20_s_mid_flight_loses_no_event(system: System, gcs: 
 
 
 async def test_gcs_restart_mid_delivery_loses_nothing(system: System, gcs: Gcs) -> None:
-    drone = await launch(system, gcs, "drone-1")
-    delivery = await gcs.plan_delivery(drone.vehicle.id, default_route())
+    drone = await launch(system, gcs, "drone-1", external_ok=True)
+    delivery = await gcs.plan_delivery(drone.vehicle.id, delivery_route())
     await gcs.start(delivery["id"])
     await gcs.wait_agent_state(delivery["id"], "enroute", 60, drone.processes)
     await gcs.restart(downtime_s=3.0)
@@ -76,15 +85,15 @@ async def test_gcs_restart_mid_delivery_loses_nothing(system: System, gcs: Gcs) 
 
 
 async def test_agent_restart_mid_flight_holds_and_reports(system: System, gcs: Gcs) -> None:
-    drone = await launch(system, gcs, "drone-1")
-    delivery = await gcs.plan_delivery(drone.vehicle.id, default_route())
+    drone = await launch(system, gcs, "drone-1", external_ok=True)
+    delivery = await gcs.plan_delivery(drone.vehicle.id, delivery_route())
     await gcs.start(delivery["id"])
     await gcs.wait_agent_state(delivery["id"], "enroute", 60, drone.processes)
     await system.restart_agent(drone.agent, crash=True)
     held = await gcs.wait_agent_state(delivery["id"], "hold", 60, drone.processes)
     warning = [e for e in held["events"] if e["kind"] == "warning" and "restarted" in e["message"]]
     assert warning, [e["message"] for e in held["events"]][-5:]
-    assert (await truth(drone.autopilot))["nav_state"] == "AUTO_LOITER"
+    await nav_state_reached(drone, "AUTO_LOITER")
     drift = await settled_drift_m(drone, 5.0)
     assert drift < 2.0, f"drifted {drift:.2f} m while holding after the restart"
     await gcs.command(delivery["id"], "resume")

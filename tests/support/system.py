@@ -30,6 +30,7 @@ import secrets
 import signal
 import subprocess
 import sys
+import threading
 import time
 from collections.abc import Awaitable, Callable, Sequence
 from dataclasses import dataclass, field
@@ -306,43 +307,48 @@ class MavlinkObserver:
     The tests' stand-in for the simulator's ground truth: ``view()`` has the same keys as the
     sim's ``/truth`` for position, velocity, time, being on the ground and the navigation state,
     in PX4's local frame (NED metres about its EKF origin, the home it booted at).
+
+    A thread reads the link all the time: read only when looked at, the socket's buffer fills
+    up while a test waits, the kernel drops what comes after, and the view is seconds old.
     """
 
     def __init__(self, port: int) -> None:
-        #: Also a second MAVLink client of the autopilot (a pilot's GCS) for the tests to send from.
+        #: Also a second MAVLink client of the autopilot (a pilot's GCS) for the tests to send
+        #: from; only the observer's thread receives on it.
         self.connection = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=251)
-        self._heartbeat: Any = None
+        self._latest: dict[str, Any] = {}
+        self._lock = threading.Lock()
+        self._closed = threading.Event()
+        self._reader = threading.Thread(target=self._read, name="mavlink-observer", daemon=True)
+        self._reader.start()
 
-    def _drain(self, wait_s: float) -> None:
-        """Take in what has arrived (waiting up to ``wait_s`` for more); the newest of each counts."""
-        deadline = time.monotonic() + wait_s
-        while True:
-            remaining = deadline - time.monotonic()
-            # pymavlink's timeout=0 returns before reading anything: no timeout when not waiting.
-            msg = self.connection.recv_match(
-                blocking=remaining > 0, timeout=remaining if remaining > 0 else None
-            )
+    def _read(self) -> None:
+        while not self._closed.is_set():
+            try:
+                msg = self.connection.recv_match(blocking=True, timeout=0.2)
+            except OSError:
+                return  # closed under us
             if msg is None:
-                return
-            if msg.get_type() == "HEARTBEAT" and msg.get_srcComponent() == 1:
-                self._heartbeat = msg  # the autopilot's, not another component's
+                continue
+            kind = msg.get_type()
+            if kind == "HEARTBEAT" and msg.get_srcComponent() != 1:
+                continue  # the autopilot's heartbeat, not another component's
+            with self._lock:
+                self._latest[kind] = msg
 
     def view(self) -> dict[str, Any]:
-        self._drain(0.0)
-        if self._heartbeat is None:  # drained by a wait_heartbeat on the same connection
-            self._heartbeat = self.connection.messages.get("HEARTBEAT")
         deadline = time.monotonic() + 5.0  # the landed state and heartbeat come at 1 Hz
-        while not (
-            "LOCAL_POSITION_NED" in self.connection.messages
-            and "EXTENDED_SYS_STATE" in self.connection.messages
-            and self._heartbeat is not None
-        ):
+        while True:
+            with self._lock:
+                pos = self._latest.get("LOCAL_POSITION_NED")
+                ext = self._latest.get("EXTENDED_SYS_STATE")
+                heartbeat = self._latest.get("HEARTBEAT")
+            if pos is not None and ext is not None and heartbeat is not None:
+                break
             if time.monotonic() > deadline:
                 raise RuntimeError("no position, landed state or heartbeat from the autopilot")
-            self._drain(0.5)
-        pos = self.connection.messages["LOCAL_POSITION_NED"]
-        ext = self.connection.messages["EXTENDED_SYS_STATE"]
-        mode = self._heartbeat.custom_mode
+            time.sleep(0.1)
+        mode = heartbeat.custom_mode
         main, sub = (mode >> 16) & 0xFF, (mode >> 24) & 0xFF
         return {
             "time_s": pos.time_boot_ms / 1000.0,
@@ -355,6 +361,8 @@ class MavlinkObserver:
         }
 
     def close(self) -> None:
+        self._closed.set()
+        self._reader.join(timeout=2.0)
         self.connection.close()
 
 

@@ -2,17 +2,22 @@
 
 The autopilot flies the mission itself; these phases start it, watch its
 progress (one ``WAYPOINT_REACHED`` event per item) and fire ``AIRBORNE`` and
-``ARRIVED``. On ``resume`` they restart the mission where PX4 left it.
+``ARRIVED``. On ``resume`` they restart the mission where PX4 left it. En route
+they also notice an item the vehicle flew past without the autopilot accepting it
+(``PassedItemWatch``) and have it flown again.
 """
 
 from __future__ import annotations
 
 import asyncio
+import math
 from collections.abc import Sequence
 
 from skydrop_contracts.enums import AgentState, EventKind
+from skydrop_contracts.geo import distance_m
 
-from ...vehicle.base import FlightMode, MissionItem
+from ...vehicle.base import FlightMode, MissionItem, NavCommand, VehicleState
+from ..context import MissionContext
 from ..machine import Trigger
 from .base import Phase
 
@@ -118,10 +123,44 @@ class TakeoffPhase(_TakeoffBase):
         return await self._arm_and_start()
 
 
+class PassedItemWatch:
+    """Notices a waypoint the vehicle flew past while the autopilot still has it as current.
+
+    PX4 accepts a multicopter waypoint only inside its acceptance radius *and* its altitude
+    radius (NAV_MC_ALT_RAD, 0.8 m): a vehicle that passes it too high or too low never accepts
+    it and, seen against PX4 main's SIH after the climb PX4 inserts on a resume, creeps on
+    along the leg. Passed: it came within ``near_m`` of the item and is now ``away_m``
+    farther than that closest approach (wide enough for the progress report to lag).
+    """
+
+    def __init__(self, near_m: float = 5.0, away_m: float = 15.0) -> None:
+        self.near_m = near_m
+        self.away_m = away_m
+        self._index = -1
+        self._closest = math.inf
+
+    def passed(self, index: int, distance_m: float) -> bool:
+        if index != self._index:
+            self._index, self._closest = index, distance_m
+            return False
+        self._closest = min(self._closest, distance_m)
+        return self._closest <= self.near_m and distance_m - self._closest >= self.away_m
+
+    def reset(self) -> None:
+        self._index, self._closest = -1, math.inf
+
+
 class EnroutePhase(_MissionPhase):
     """Fly M to the approach point over dp_n."""
 
     state = AgentState.ENROUTE
+    #: Times an item is flown again before the operator is left to decide (a hold).
+    MAX_REFLIGHTS = 2
+
+    def __init__(self, ctx: MissionContext) -> None:
+        super().__init__(ctx)
+        self._passed = PassedItemWatch()
+        self._reflights = 0
 
     def items(self) -> Sequence[MissionItem]:
         return self.ctx.require_delivery().outbound_items
@@ -134,11 +173,52 @@ class EnroutePhase(_MissionPhase):
         if await self._report_progress():
             return Trigger.ARRIVED
         st = self.ctx.vehicle.state()
-        if st.mission_total == len(self.items()) and st.mission_current >= len(self.items()) - 1:
+        items = self.items()
+        if st.mission_total == len(items) and st.mission_current >= len(items) - 1:
             # On the last leg: PX4 switches to hold (loiter) as the mission ends, maybe before
             # its progress says so; that is the mission's end, not someone else's hold.
             self.ctx.expected_modes = MISSION_MODES | HOLD_MODES
+        if self._flew_past(st, items):
+            return await self._fly_again(st.mission_current, len(items))
         return Trigger.FAULT if self.timed_out() else None
+
+    def _flew_past(self, st: VehicleState, items: Sequence[MissionItem]) -> bool:
+        if (
+            st.flight_mode is not FlightMode.MISSION
+            or st.position is None
+            or st.mission_total != len(items)
+            or not 0 <= st.mission_current < len(items)
+        ):
+            return False
+        item = items[st.mission_current]
+        if item.command is NavCommand.TAKEOFF:
+            return False  # flown straight up from where the vehicle stands
+        return self._passed.passed(st.mission_current, distance_m(st.position, item.point))
+
+    async def _fly_again(self, index: int, total: int) -> Trigger | None:
+        """Re-enter the mission (a hold, then mission mode): PX4 issues the item afresh and the
+        vehicle flies back to it. After ``MAX_REFLIGHTS`` the operator decides."""
+        self._passed.reset()
+        if self._reflights >= self.MAX_REFLIGHTS:
+            await self.ctx.emit(
+                EventKind.WARNING,
+                f"the autopilot does not accept item {index + 1} of {total}: holding",
+                index=index,
+                total=total,
+            )
+            return Trigger.HOLD
+        self._reflights += 1
+        await self.ctx.emit(
+            EventKind.WARNING,
+            f"flew past item {index + 1} of {total} without the autopilot accepting it: "
+            "flying it again",
+            index=index,
+            total=total,
+        )
+        result = await self.ctx.command_mode(MISSION_MODES | HOLD_MODES, self.ctx.vehicle.hold())
+        if not result.ok:
+            return await self.failed("hold to fly an item again", result)
+        return await self._start()
 
 
 class ReturnTakeoffPhase(_TakeoffBase):
