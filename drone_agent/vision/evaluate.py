@@ -1,4 +1,5 @@
-"""Score a detector: precision, recall, AP@0.5, marker-centre error, per height band.
+"""Score a detector: precision, recall, AP@0.5, marker-centre error, per height band
+and, where the lens is known, per view angle (the pad's centre off the optical axis).
 
     python -m drone_agent.vision.evaluate                         # held-out renders, the SSD
     python -m drone_agent.vision.evaluate --detector classical
@@ -19,8 +20,9 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -31,10 +33,12 @@ from drone_agent.vision.anchors import iou_matrix
 from drone_agent.vision.dataset import SceneSampler
 from drone_agent.vision.detectors import DETECTOR_NAMES, Detection, Detector, make_detector
 from drone_agent.vision.detectors.ssd import SCORE_THRESHOLD
-from drone_agent.vision.fisheye import CameraCalibration
+from drone_agent.vision.fisheye import CameraCalibration, FisheyeModel
 from drone_agent.vision.progress import Progress
 
 BANDS_M = ((1.0, 3.0), (3.0, 6.0), (6.0, 10.0), (10.0, 15.0))
+#: Off the optical axis: straight below the vehicle, the rest of a level view, the fisheye's rim.
+VIEW_BANDS_DEG = ((0.0, 30.0), (30.0, 50.0), (50.0, 180.0))
 IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png", ".bmp")
 
 
@@ -88,9 +92,18 @@ class Tally:
         return precision, recall, errors
 
 
-def score_frame(detections: list[Detection], frame: LabelledFrame) -> Tally:
-    """Greedy matching, best score first; detections on ignored (cut-off) pads count for nothing."""
-    t = Tally(pads=len(frame.boxes), frames=1)
+def score_frame(
+    detections: list[Detection],
+    frame: LabelledFrame,
+    in_region: Callable[[tuple[float, float]], bool] | None = None,
+) -> Tally:
+    """Greedy matching, best score first; detections on ignored (cut-off) pads count for nothing.
+
+    ``in_region`` (of a centre pixel) scores one part of the image: pads centred outside it
+    are ignored like cut-off ones, and a false detection counts only if centred inside it.
+    """
+    keep = [in_region is None or in_region((float(c[0]), float(c[1]))) for c in frame.centers]
+    t = Tally(pads=sum(keep), frames=1)
     free = np.ones(len(frame.boxes), bool)
     for d in sorted(detections, key=lambda d: -d.score):
         box = np.array([d.box_px], np.float64)
@@ -100,11 +113,16 @@ def score_frame(detections: list[Detection], frame: LabelledFrame) -> Tally:
             j = int(np.argmax(iou))
             if iou[j] >= 0.5:
                 free[j] = False
-                t.scores.append(d.score)
-                t.hits.append(True)
-                t.center_errors.append(float(np.hypot(*(np.array(d.center_px) - frame.centers[j]))))
+                if keep[j]:
+                    t.scores.append(d.score)
+                    t.hits.append(True)
+                    t.center_errors.append(
+                        float(np.hypot(*(np.array(d.center_px) - frame.centers[j])))
+                    )
                 continue
         if len(frame.ignore) and iou_matrix(box, frame.ignore.astype(np.float64))[0].max() >= 0.3:
+            continue
+        if in_region is not None and not in_region(d.center_px):
             continue
         t.scores.append(d.score)
         t.hits.append(False)
@@ -162,15 +180,40 @@ def folder_frames(images: Path, labels: Path) -> Iterator[LabelledFrame]:
         )
 
 
+def view_angle_deg(lens: FisheyeModel, center_px: tuple[float, float]) -> float:
+    """Angle between the optical axis and the ray through a pixel."""
+    ray = lens.pixel_to_ray(center_px[0], center_px[1])
+    return math.degrees(math.acos(float(np.clip(ray[2], -1.0, 1.0))))
+
+
+def _view_region(
+    lens: FisheyeModel, lo_deg: float, hi_deg: float
+) -> Callable[[tuple[float, float]], bool]:
+    return lambda center: lo_deg <= view_angle_deg(lens, center) < hi_deg
+
+
 def evaluate(
-    detector: Detector, frames: Iterator[LabelledFrame], total: int, threshold: float
+    detector: Detector,
+    frames: Iterator[LabelledFrame],
+    total: int,
+    threshold: float,
+    lens: FisheyeModel | None = None,
 ) -> dict[str, object]:
+    """The figures over all pad frames, per height band and, given the lens, per view angle."""
     tallies: dict[str, Tally] = {}
+    views: dict[str, Tally] = {}
+    regions = (
+        {f"{lo:g}-{hi:g} deg": _view_region(lens, lo, hi) for lo, hi in VIEW_BANDS_DEG}
+        if lens is not None
+        else {}
+    )
     with Progress(total, "evaluate") as bar:
         for frame in frames:
-            tallies.setdefault(frame.band, Tally()).add(
-                score_frame(detector.detect(frame.image), frame)
-            )
+            detections = detector.detect(frame.image)
+            tallies.setdefault(frame.band, Tally()).add(score_frame(detections, frame))
+            if frame.band != "no pad":
+                for name, region in regions.items():
+                    views.setdefault(name, Tally()).add(score_frame(detections, frame, region))
             bar.update()
     overall = Tally()
     bands: dict[str, dict[str, float]] = {}
@@ -221,6 +264,14 @@ def evaluate(
         else None,
         "score_threshold": threshold,
         "bands": bands,
+        "view_bands": {
+            name: {
+                "pads": t.pads,
+                "ap50": round(t.ap50(), 4),
+                "recall": round(t.at(threshold)[1], 4),
+            }
+            for name, t in views.items()
+        },
         "thresholds": sweep,
     }
 
@@ -241,6 +292,14 @@ def print_table(detector: str, result: dict[str, object]) -> None:
         f"{'all':>10} {'':>7} {'':>6} {result['ap50']:>7.4f} {result['precision']:>6.3f} {result['recall']:>6.3f} "
         f"{result['center_error_median_px']:>10.2f} {result['center_error_p90_px']:>10.2f}"
     )
+    views = result["view_bands"]
+    assert isinstance(views, dict)
+    if views:
+        print(f"{'view angle':>10} {'':>7} {'pads':>6} {'AP@0.5':>7} {'':>6} {'recall':>6}")
+        for name, v in views.items():
+            print(
+                f"{name:>10} {'':>7} {v['pads']:>6} {v['ap50']:>7.4f} {'':>6} {v['recall']:>6.3f}"
+            )
     if result["negative_frames"]:
         print(
             f"false detections per 1000 frames without a pad: {result['false_per_1000_negative_frames']} ({result['negative_frames']} frames)"
@@ -309,7 +368,10 @@ def main(argv: list[str] | None = None) -> int:
         else:
             total = args.per_band * len(BANDS_M) + args.negatives
             frames = rendered_frames(args.seed, args.per_band, args.negatives)
-        result = evaluate(detector, frames, total, threshold)
+        lens = options.get("lens")
+        result = evaluate(
+            detector, frames, total, threshold, lens if isinstance(lens, FisheyeModel) else None
+        )
     except (ValueError, FileNotFoundError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

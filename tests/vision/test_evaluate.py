@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 import cv2
@@ -11,6 +12,7 @@ import pytest
 
 from drone_agent.vision import evaluate as ev
 from drone_agent.vision.detectors.base import Detection
+from drone_agent.vision.fisheye import CameraCalibration
 
 
 def _frame(
@@ -99,3 +101,48 @@ def test_bad_labels_and_arguments(tmp_path: Path, capsys: pytest.CaptureFixture[
     assert "a.txt:1" in capsys.readouterr().err
     with pytest.raises(SystemExit):
         ev.main(["--images", str(tmp_path / "i")])
+
+
+def test_a_region_scores_only_its_own_pads_and_false_detections() -> None:
+    frame = _frame([(0, 0, 100, 100), (200, 200, 260, 260)])
+    left = ev.score_frame(
+        [
+            _det((0, 0, 100, 100), 0.9),
+            _det((200, 200, 260, 260), 0.8),
+            _det((40, 300, 60, 320), 0.7),
+        ],
+        frame,
+        in_region=lambda c: c[0] < 150,
+    )
+    # The right pad and its detection are outside: ignored; the false one on the left counts.
+    assert (left.pads, left.hits) == (1, [True, False])
+    right = ev.score_frame([_det((40, 300, 60, 320), 0.7)], frame, in_region=lambda c: c[0] >= 150)
+    assert (right.pads, right.hits) == (1, [])
+
+
+def test_view_bands_split_the_pads_by_their_angle_off_the_optical_axis() -> None:
+    lens = CameraCalibration.load().model
+    frames, found = [], []
+    for i, (theta_deg, detected) in enumerate([(10, True), (40, True), (40, False), (60, True)]):
+        t = math.radians(theta_deg)
+        col, row = lens.ray_to_pixel(np.array([math.sin(t), 0.0, math.cos(t)]))
+        box = (col - 15, row - 15, col + 15, row + 15)
+        frame = _frame([box])
+        frames.append(
+            ev.LabelledFrame(frame.image, frame.boxes, frame.centers, frame.ignore, f"b{i}")
+        )
+        found.append([_det(box, 0.95)] if detected else [])
+
+    class Replay:  # the frames' detections in order (the detector is not the subject here)
+        def detect(self, image: np.ndarray) -> list[Detection]:
+            return found.pop(0)
+
+    result = ev.evaluate(Replay(), iter(frames), len(frames), 0.9, lens)  # type: ignore[arg-type]
+    views = result["view_bands"]
+    assert isinstance(views, dict)
+    assert {k: (v["pads"], v["recall"]) for k, v in views.items()} == {
+        "0-30 deg": (1, 1.0),
+        "30-50 deg": (2, 0.5),
+        "50-180 deg": (1, 1.0),
+    }
+    assert ev.evaluate(Replay(), iter([]), 0, 0.9)["view_bands"] == {}  # no lens, no split
