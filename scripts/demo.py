@@ -43,7 +43,7 @@ from gcs_server.services.audit import SYSTEM
 from gcs_server.services.deliveries import DeliveryFilter
 from skydrop_contracts.enums import DeliveryStatus, Role
 from skydrop_contracts.geo import GeoPoint, LocalProjection
-from skydrop_contracts.link import AGENT_LINK_PATH
+from skydrop_contracts.link import AGENT_LINK_PATH, LandingSettings
 
 ADMIN = "admin"
 GCS_COMMAND = Path(sys.executable).with_name("skydrop-gcs")
@@ -194,6 +194,7 @@ async def _seed(settings: Settings) -> tuple[str, int | None]:
                     recipient_address="Roof pad, hand-over facility",
                 ),
             )
+            pad = World.load(DEFAULT_WORLD_PATH).marker("destination")
             delivery = await deliveries.create_delivery(
                 session,
                 settings,
@@ -201,6 +202,7 @@ async def _seed(settings: Settings) -> tuple[str, int | None]:
                 parcel_id=parcel.id,
                 vehicle_id=vehicle_id,
                 points=example_route(),
+                landing=LandingSettings(marker_size_m=pad.size_m),
             )
             return token, delivery.id
     finally:

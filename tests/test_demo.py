@@ -1,0 +1,140 @@
+"""``make demo`` itself: the GCS, a simulated drone and its agent from one command, twice.
+
+The demo script runs as the README's first command does (its own processes, a SQLite
+database in a fresh data folder); the test reads the system through the REST API.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import os
+import secrets
+import signal
+import socket
+import sys
+from pathlib import Path
+from typing import Any
+
+import httpx
+import pytest
+
+from drone_agent.sim.world import DEFAULT_WORLD_PATH, World
+from skydrop_contracts.geo import GeoPoint, distance_m
+from tests.support.system import REPO_ROOT
+
+pytestmark = [pytest.mark.e2e, pytest.mark.slow]
+
+
+def _free_port() -> int:
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        return int(sock.getsockname()[1])
+
+
+class Demo:
+    def __init__(self, data_dir: Path, port: int, password: str) -> None:
+        self.env = {
+            k: v for k, v in os.environ.items() if not k.startswith("SKYDROP_")
+        }  # the demo's own defaults, not this machine's settings
+        self.env.update(
+            SKYDROP_DATA_DIR=str(data_dir),
+            SKYDROP_PORT=str(port),
+            SKYDROP_ADMIN_PASSWORD=password,
+            PYTHONUNBUFFERED="1",
+        )
+        self.url = f"http://127.0.0.1:{port}"
+        self.password = password
+        self.lines: list[str] = []
+
+    async def run_until(self, text: str, timeout_s: float = 90.0) -> asyncio.subprocess.Process:
+        process = await asyncio.create_subprocess_exec(
+            sys.executable,
+            "-m",
+            "scripts.demo",
+            cwd=REPO_ROOT,
+            env=self.env,
+            stdout=asyncio.subprocess.PIPE,
+            stderr=asyncio.subprocess.STDOUT,
+        )
+        assert process.stdout is not None
+        try:
+            async with asyncio.timeout(timeout_s):
+                while True:
+                    line = (await process.stdout.readline()).decode(errors="replace")
+                    if not line:
+                        raise AssertionError(f"the demo ended:\n{''.join(self.lines[-30:])}")
+                    self.lines.append(line)
+                    if text in line:
+                        break
+        except BaseException:
+            await self.stop(process)
+            raise
+        asyncio.get_running_loop().create_task(self._drain(process))
+        return process
+
+    async def _drain(self, process: asyncio.subprocess.Process) -> None:
+        assert process.stdout is not None
+        while line := await process.stdout.readline():
+            self.lines.append(line.decode(errors="replace"))
+
+    async def stop(self, process: asyncio.subprocess.Process) -> int:
+        if process.returncode is None:
+            process.send_signal(signal.SIGTERM)
+        async with asyncio.timeout(30):
+            return await process.wait()
+
+    async def api(self) -> httpx.AsyncClient:
+        async with httpx.AsyncClient(base_url=self.url, timeout=10.0) as c:
+            r = await c.post(
+                "/api/auth/login", json={"username": "admin", "password": self.password}
+            )
+            r.raise_for_status()
+        return httpx.AsyncClient(
+            base_url=self.url,
+            timeout=10.0,
+            headers={"Authorization": f"Bearer {r.json()['access_token']}"},
+        )
+
+
+def _geo(point: dict[str, float]) -> GeoPoint:
+    return GeoPoint(lat=point["lat"], lon=point["lon"], alt_amsl=point["alt_amsl"])
+
+
+async def _planned(api: httpx.AsyncClient) -> list[dict[str, Any]]:
+    r = await api.get("/api/deliveries", params={"status": "planned"})
+    r.raise_for_status()
+    return r.json()["items"]  # type: ignore[no-any-return]
+
+
+async def test_make_demo_runs_the_system_and_is_idempotent(tmp_path: Path) -> None:
+    demo = Demo(tmp_path / "data", _free_port(), secrets.token_urlsafe(12))
+    world = World.load(DEFAULT_WORLD_PATH)
+    pad = world.marker("destination")
+
+    first = await demo.run_until("Skydrop GCS is running")
+    try:
+        api = await demo.api()
+        async with api:
+            # The simulated drone's agent comes online on its own.
+            async with asyncio.timeout(60):
+                while True:
+                    [vehicle] = (await api.get("/api/vehicles")).json()["items"]
+                    if vehicle["status"] == "online":
+                        break
+                    await asyncio.sleep(0.5)
+            assert vehicle["name"] == "sim-1"
+            assert distance_m(world.origin, _geo(vehicle["home"])) < 0.5
+            [planned] = await _planned(api)
+            detail = (await api.get(f"/api/deliveries/{planned['id']}")).json()
+            assert distance_m(_geo(detail["points"][-1]), world.marker_geo("destination")) < 0.1
+            assert detail["landing"]["marker_size_m"] == pad.size_m
+    finally:
+        assert await demo.stop(first) == 0, "".join(demo.lines[-30:])
+
+    # Again on the same data folder: the same database, account and waiting delivery.
+    second = await demo.run_until("a planned delivery is already waiting")
+    try:
+        async with await demo.api() as api:
+            assert [d["id"] for d in await _planned(api)] == [planned["id"]]
+    finally:
+        assert await demo.stop(second) == 0, "".join(demo.lines[-30:])
