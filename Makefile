@@ -5,6 +5,8 @@ PYTHON ?= python3
 VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
+# The tests also run the training recipes in miniature: PyTorch (the `train` extra) for them only.
+TRAIN_STAMP := $(VENV)/.installed-train
 WEB    := gcs_web
 WEB_SOURCES := $(shell find $(WEB)/src $(WEB)/index.html $(WEB)/vite.config.ts $(WEB)/tsconfig.json -type f 2>/dev/null)
 
@@ -16,6 +18,10 @@ $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -e '.[dev]'
+	touch $@
+
+$(TRAIN_STAMP): $(STAMP)
+	$(PY) -m pip install --quiet -e '.[dev,train]'
 	touch $@
 
 $(WEB)/node_modules/.installed: $(WEB)/package.json $(WEB)/package-lock.json
@@ -33,7 +39,7 @@ demo: install web
 test-web: web
 	cd $(WEB) && npm test
 
-test-py: install web
+test-py: $(TRAIN_STAMP) web
 	$(PY) -m pytest
 
 test: test-web test-py

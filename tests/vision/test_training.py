@@ -1,0 +1,72 @@
+"""The training commands end to end, in miniature: render, train, export, run with onnxruntime.
+
+The committed models come from ``python -m drone_agent.vision.train`` and
+``train_verifier`` (MODEL.md); these runs are far too short to learn anything, but they
+go through every step of the recipe, and the runtime detector takes what they export.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from drone_agent.vision.dataset import SceneSampler
+from drone_agent.vision.detectors import make_detector
+from drone_agent.vision.fisheye import CameraCalibration
+from tests.support.services import service_missing
+
+pytestmark = pytest.mark.slow
+
+
+@pytest.fixture(autouse=True)
+def _torch() -> None:
+    if importlib.util.find_spec("torch") is None:  # `make test` installs the train extra
+        service_missing("PyTorch (pip install -e '.[train]')")
+
+
+def _train_ssd(out: Path, cache: Path) -> None:
+    from drone_agent.vision import train
+
+    train.main(
+        ["--seed", "3", "--samples", "48", "--epochs", "1", "--batch", "16", "--threads", "1"]
+        + ["--cache-dir", str(cache), "--out", str(out)]
+    )
+
+
+def test_the_ssd_recipe_is_reproducible_from_its_seed_and_runs_in_the_detector(
+    tmp_path: Path,
+) -> None:
+    first, second = tmp_path / "a.onnx", tmp_path / "b.onnx"
+    _train_ssd(first, tmp_path / "cache-a")
+    _train_ssd(second, tmp_path / "cache-b")  # rendered afresh too
+    assert first.read_bytes() == second.read_bytes()
+    record = json.loads(first.with_suffix(".json").read_text())
+    assert (record["seed"], record["samples"], record["steps_done"]) == (3, 48, 3)
+
+    frame = SceneSampler(CameraCalibration.load(), seed=5, split="eval").sample(0, True).image
+    detector = make_detector("ssd", model_path=str(first), verifier_path=None, score_threshold=0.0)
+    detections = detector.detect(frame)
+    assert detections, "the exported network proposes nothing"
+    for d in detections:
+        x0, y0, x1, y1 = d.box_px
+        assert 0 <= d.score <= 1 and x1 > x0 and y1 > y0
+
+
+def test_the_verifier_recipe_exports_a_second_stage_the_detector_takes(tmp_path: Path) -> None:
+    from drone_agent.vision import train_verifier
+
+    out = tmp_path / "verifier.onnx"
+    train_verifier.main(
+        ["--seed", "3", "--frames", "16", "--epochs", "1", "--batch", "64", "--workers", "1"]
+        + ["--threads", "1", "--cache-dir", str(tmp_path / "cache"), "--out", str(out)]
+    )
+    record = json.loads(out.with_suffix(".json").read_text())
+    assert record["crops"] > record["positives"] > 0
+    frame = SceneSampler(CameraCalibration.load(), seed=5, split="eval").sample(0, True).image
+    detector = make_detector("ssd", verifier_path=str(out), score_threshold=0.0)
+    scores = np.array([d.score for d in detector.detect(frame)])
+    assert len(scores) and np.all((scores >= 0) & (scores <= 1))
