@@ -154,7 +154,7 @@ class EnroutePhase(_MissionPhase):
     """Fly M to the approach point over dp_n."""
 
     state = AgentState.ENROUTE
-    #: Times an item is flown again before the operator is left to decide (a hold).
+    #: Re-flights in one phase before the operator is left to decide (a hold).
     MAX_REFLIGHTS = 2
 
     def __init__(self, ctx: MissionContext) -> None:
