@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import asyncio
 import json
+import math
 import os
 import random
 import statistics
@@ -272,7 +273,7 @@ async def measure(
                 samples = await _time(call, runs)
                 results[name] = {
                     "median_ms": round(statistics.median(samples), 2),
-                    "p95_ms": round(sorted(samples)[int(0.95 * (len(samples) - 1))], 2),
+                    "p95_ms": round(sorted(samples)[max(0, math.ceil(0.95 * len(samples)) - 1)], 2),
                     "min_ms": round(min(samples), 2),
                 }
                 log(f"  {name}: median {results[name]['median_ms']} ms")

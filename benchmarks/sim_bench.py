@@ -82,7 +82,7 @@ def bench_render(frames: int) -> dict[str, float]:
     times = times[3:]  # the first frames build texture atlases
     return {
         "median_ms": statistics.median(times),
-        "p95_ms": sorted(times)[int(0.95 * (len(times) - 1))],
+        "p95_ms": sorted(times)[max(0, math.ceil(0.95 * len(times)) - 1)],  # nearest rank
         "frames": len(times),
     }
 
