@@ -10,7 +10,6 @@ import asyncio
 import os
 import secrets
 import signal
-import socket
 import sys
 from pathlib import Path
 from typing import Any
@@ -20,15 +19,10 @@ import pytest
 
 from drone_agent.sim.world import DEFAULT_WORLD_PATH, World
 from skydrop_contracts.geo import GeoPoint, distance_m
+from tests.support.services import free_port
 from tests.support.system import REPO_ROOT
 
 pytestmark = [pytest.mark.e2e, pytest.mark.slow]
-
-
-def _free_port() -> int:
-    with socket.socket() as sock:
-        sock.bind(("127.0.0.1", 0))
-        return int(sock.getsockname()[1])
 
 
 class Demo:
@@ -45,6 +39,7 @@ class Demo:
         self.url = f"http://127.0.0.1:{port}"
         self.password = password
         self.lines: list[str] = []
+        self._drains: set[asyncio.Task[None]] = set()  # held: the loop keeps only weak references
 
     async def run_until(self, text: str, timeout_s: float = 90.0) -> asyncio.subprocess.Process:
         process = await asyncio.create_subprocess_exec(
@@ -69,7 +64,9 @@ class Demo:
         except BaseException:
             await self.stop(process)
             raise
-        asyncio.get_running_loop().create_task(self._drain(process))
+        drain = asyncio.get_running_loop().create_task(self._drain(process))
+        self._drains.add(drain)
+        drain.add_done_callback(self._drains.discard)
         return process
 
     async def _drain(self, process: asyncio.subprocess.Process) -> None:
@@ -107,7 +104,7 @@ async def _planned(api: httpx.AsyncClient) -> list[dict[str, Any]]:
 
 
 async def test_make_demo_runs_the_system_and_is_idempotent(tmp_path: Path) -> None:
-    demo = Demo(tmp_path / "data", _free_port(), secrets.token_urlsafe(12))
+    demo = Demo(tmp_path / "data", free_port(), secrets.token_urlsafe(12))
     world = World.load(DEFAULT_WORLD_PATH)
     pad = world.marker("destination")
 

@@ -6,8 +6,9 @@ simulator's camera and lands by vision with the product's default landing
 settings (the parcel is dropped within 0.5 m of the marker). ``SKYDROP_E2E_AUTOPILOT``
 points the full-delivery test at an external autopilot instead (see
 README.md, "Agent"): ``SKYDROP_E2E_AUTOPILOT_HOME=lat,lon,alt_amsl`` is then
-its home (default: PX4 SIH's own, 47.397742,8.545594,489.4); the operator commands test runs
-against it as well, observing it through its GCS link (``SKYDROP_E2E_AUTOPILOT_GCS_PORT``).
+its home (default: PX4 SIH's own, 47.397742,8.545594,489.4); the operator commands and the
+single-vehicle resilience scenarios run against it as well, observing it through its GCS link
+(``SKYDROP_E2E_AUTOPILOT_GCS_PORT``).
 """
 
 from __future__ import annotations

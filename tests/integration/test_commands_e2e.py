@@ -114,19 +114,17 @@ async def test_mode_change_from_a_second_mavlink_client_makes_the_agent_yield(
     drone = await launch(system, gcs, "drone-1", external_ok=True)
     observer = drone.autopilot.observer
     if observer is not None:
+        # Only the observer's thread receives on its link: once it has seen a heartbeat, the
+        # connection knows its target.
+        await asyncio.to_thread(observer.view)
         pilot = observer.connection
     else:
         assert drone.autopilot.gcs_port is not None
         pilot = mavutil.mavlink_connection(
             f"udpin:127.0.0.1:{drone.autopilot.gcs_port}", source_system=250, source_component=190
         )
+        await asyncio.to_thread(pilot.wait_heartbeat, timeout=10)
     try:
-        if (
-            observer is not None
-        ):  # its thread receives: once it has a heartbeat, the pilot has a target
-            await asyncio.to_thread(observer.view)
-        else:
-            await asyncio.to_thread(pilot.wait_heartbeat, timeout=10)
         delivery, home = await enroute(gcs, drone)
         # A second GCS (or a pilot) sends the vehicle home: PX4 custom mode AUTO.RTL.
         pilot.mav.command_long_send(
