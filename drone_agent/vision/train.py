@@ -16,6 +16,8 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import shlex
+import sys
 import time
 from pathlib import Path
 
@@ -45,14 +47,18 @@ CACHE_DIR = Path("data") / "vision"
 CHUNK = 2000
 
 
-def build_dataset(seed: int, samples: int, size: int, cache_dir: Path) -> dict[str, np.ndarray]:
-    """Render (or load from the cache) the training frames at network size, JPEG-encoded.
+def build_dataset(
+    seeds: list[int], samples: int, size: int, cache_dir: Path
+) -> dict[str, np.ndarray]:
+    """Render (or load from the cache) ``samples`` training frames of each seed at network size,
+    JPEG-encoded.
 
     Frames are cached in chunks of ``CHUNK`` (sample ``i`` of a seed never changes),
     so asking for more samples renders only the new chunks.
     """
     chunks = [
         _chunk(seed, k, min(CHUNK, samples - k * CHUNK), size, cache_dir)
+        for seed in seeds
         for k in range(math.ceil(samples / CHUNK))
     ]
     out: dict[str, np.ndarray] = {}
@@ -99,7 +105,9 @@ def _chunk(seed: int, k: int, n: int, size: int, cache_dir: Path) -> dict[str, n
     return data
 
 
-class RenderedFrames(torch.utils.data.Dataset[tuple[torch.Tensor, torch.Tensor, torch.Tensor]]):
+class RenderedFrames(
+    torch.utils.data.Dataset[tuple[torch.Tensor, torch.Tensor, torch.Tensor, int]]
+):
     def __init__(
         self, data: dict[str, np.ndarray], anchors: np.ndarray, seed: int, min_positives: int
     ) -> None:
@@ -116,7 +124,7 @@ class RenderedFrames(torch.utils.data.Dataset[tuple[torch.Tensor, torch.Tensor, 
         e = self.d[ends]
         return self.d[key][(e[i - 1] if i else 0) : e[i]]
 
-    def __getitem__(self, i: int) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    def __getitem__(self, i: int) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, int]:
         rng = np.random.default_rng([self.seed, self.epoch, i])
         img = cv2.imdecode(self._slice("jpeg", "jpeg_end", i), cv2.IMREAD_COLOR)
         boxes = self._slice("boxes", "box_end", i).copy()
@@ -128,7 +136,7 @@ class RenderedFrames(torch.utils.data.Dataset[tuple[torch.Tensor, torch.Tensor, 
             near = iou_matrix(anchors_as_corners(self.anchors), ignore).max(axis=1) >= 0.3
             labels[near & (labels != 1)] = -1
         x = torch.from_numpy(np.ascontiguousarray(img.transpose(2, 0, 1))).float().div_(255.0)
-        return x, torch.from_numpy(labels), torch.from_numpy(targets)
+        return x, torch.from_numpy(labels), torch.from_numpy(targets), i
 
 
 def augment(
@@ -162,7 +170,11 @@ def augment(
 
 
 def focal_loss(
-    logits: torch.Tensor, labels: torch.Tensor, alpha: float = 0.25, gamma: float = 2.0
+    logits: torch.Tensor,
+    labels: torch.Tensor,
+    alpha: float = 0.25,
+    gamma: float = 2.0,
+    per_frame: bool = False,
 ) -> torch.Tensor:
     valid = labels >= 0
     y = (labels == 1).float()
@@ -170,7 +182,21 @@ def focal_loss(
     ce = F.binary_cross_entropy_with_logits(logits, y, reduction="none")
     pt = p * y + (1 - p) * (1 - y)
     w = (alpha * y + (1 - alpha) * (1 - y)) * (1 - pt).pow(gamma)
-    return (w * ce * valid.float()).sum()
+    loss = w * ce * valid.float()
+    return loss.sum(-1) if per_frame else loss.sum()
+
+
+def hard_frame_order(
+    frame_loss: torch.Tensor, cap: float, generator: torch.Generator
+) -> torch.Tensor:
+    """An epoch's frames, drawn with replacement in proportion to their last loss.
+
+    The weight is the loss over the mean, between a quarter and ``cap``: an easy frame is
+    still seen now and then, and a frame whose pad cannot be learnt (a sliver at the rim)
+    cannot take the epoch over.
+    """
+    weights = (frame_loss / frame_loss.mean()).clamp(0.25, cap)
+    return torch.multinomial(weights, len(frame_loss), replacement=True, generator=generator)
 
 
 def load_onnx_weights(model: SSDLite, path: str) -> None:
@@ -227,7 +253,9 @@ def train(args: argparse.Namespace) -> dict[str, object]:
     spec = AnchorSpec.for_input(args.input_size)
     anchors = make_anchors(spec)
     t0 = time.monotonic()
-    data = build_dataset(args.seed, args.samples, spec.input_size, Path(args.cache_dir))
+    data = build_dataset(
+        args.data_seeds or [args.seed], args.samples, spec.input_size, Path(args.cache_dir)
+    )
     render_s = time.monotonic() - t0
     ds = RenderedFrames(data, anchors, args.seed, args.min_positives)
     model = SSDLite(width=args.width, spec=spec)
@@ -259,24 +287,36 @@ def train(args: argparse.Namespace) -> dict[str, object]:
 
     step = 0
     history = []
+    # Each frame's latest loss: from --hard-from on, frames are drawn in proportion to it
+    # (capped), so the rare hard ones (pads at the fisheye's rim, small, low-contrast) are
+    # seen more than once an epoch.
+    frame_loss = torch.ones(len(ds), dtype=torch.float64)
+    gen = torch.Generator().manual_seed(args.seed)
     t1 = time.monotonic()
     with Progress(total, "train") as bar:
         for epoch in range(args.epochs):
             if progress(step) >= 1.0:
                 break
             ds.epoch = epoch
-            loader = torch.utils.data.DataLoader(
-                ds,
-                batch_size=args.batch,
-                shuffle=True,
-                generator=torch.Generator().manual_seed(args.seed * 1000 + epoch),
-            )
+            hard = args.hard_from is not None and epoch >= args.hard_from
+            if hard:
+                order = hard_frame_order(frame_loss, args.hard_cap, gen)
+                loader = torch.utils.data.DataLoader(
+                    torch.utils.data.Subset(ds, order.tolist()), batch_size=args.batch
+                )
+            else:
+                loader = torch.utils.data.DataLoader(
+                    ds,
+                    batch_size=args.batch,
+                    shuffle=True,
+                    generator=torch.Generator().manual_seed(args.seed * 1000 + epoch),
+                )
             model.train()
             if frozen_norms:
                 for m in model.modules():
                     if isinstance(m, torch.nn.BatchNorm2d):
                         m.eval()
-            for x, labels, targets in loader:
+            for x, labels, targets, index in loader:
                 for g in opt.param_groups:
                     g["lr"] = lr_at(step)
                 # bfloat16 on the CPU's matrix units (AMX) is ~3x faster than float32 here; weights stay float32.
@@ -288,6 +328,11 @@ def train(args: argparse.Namespace) -> dict[str, object]:
                 cls = focal_loss(scores, labels) / npos
                 reg = F.smooth_l1_loss(deltas[pos], targets[pos], reduction="sum", beta=0.5) / npos
                 loss = cls + reg
+                with torch.no_grad():
+                    per_frame = focal_loss(scores, labels, per_frame=True)
+                    d = F.smooth_l1_loss(deltas, targets, reduction="none", beta=0.5).sum(-1)
+                    per_frame += (d * pos.float()).sum(-1)
+                    frame_loss[index] = (per_frame / pos.sum(-1).clamp(min=1)).double()
                 opt.zero_grad(set_to_none=True)
                 loss.backward()
                 torch.nn.utils.clip_grad_norm_(model.parameters(), 10.0)
@@ -326,6 +371,9 @@ def train(args: argparse.Namespace) -> dict[str, object]:
         "init": args.init,
         "min_positives": args.min_positives,
         "samples": args.samples,
+        "data_seeds": args.data_seeds or [args.seed],
+        "hard_from": args.hard_from,
+        "hard_cap": args.hard_cap,
         "epochs": args.epochs,
         "max_minutes": args.max_minutes,
         "steps_done": step,
@@ -340,9 +388,23 @@ def train(args: argparse.Namespace) -> dict[str, object]:
             "reg": round(float(np.mean(history[-100:], axis=0)[1]), 4),
         },
         "torch": torch.__version__,
+        "command": args.command,
+        "stages": _lineage(args.init),
     }
     out.with_suffix(".json").write_text(json.dumps(meta, indent=2) + "\n")
     return meta
+
+
+def _lineage(init: str | None) -> list[dict[str, object]]:
+    """The runs an exported ``--init`` model came from, oldest first (its JSON's ``stages``
+    and then the JSON itself), so that a model's record says how to make it from scratch."""
+    if not init or not init.endswith(".onnx"):
+        return []
+    record = Path(init).with_suffix(".json")
+    if not record.exists():
+        return []
+    prior = json.loads(record.read_text())
+    return [*prior.pop("stages", []), prior]
 
 
 def has_bf16_matmul(cpuinfo: Path = Path("/proc/cpuinfo")) -> bool:
@@ -384,6 +446,14 @@ def training_parser(
     return p
 
 
+def seed_list(text: str) -> list[int]:
+    """``0,2,4`` -> [0, 2, 4] (argparse reports the ValueError as an invalid value)."""
+    seeds = [int(v) for v in text.split(",")]
+    if any(v < 0 for v in seeds) or len(set(seeds)) != len(seeds):
+        raise ValueError(text)
+    return seeds
+
+
 def parse_positive(
     p: argparse.ArgumentParser, argv: list[str] | None, *names: str
 ) -> argparse.Namespace:
@@ -417,9 +487,29 @@ def main(argv: list[str] | None = None) -> None:
         default=3,
         help="anchors each pad teaches through at the least (1: SSD's best-anchor rule)",
     )
+    p.add_argument(
+        "--data-seeds",
+        type=seed_list,
+        help="train on the frames of these seeds, --samples each (default: --seed's)",
+    )
+    p.add_argument(
+        "--hard-from",
+        type=int,
+        help="from this epoch (0-based) on, draw frames in proportion to their last loss",
+    )
+    p.add_argument(
+        "--hard-cap", type=float, default=4.0, help="at most this many times the mean draw"
+    )
     args = parse_positive(p, argv, "samples", "epochs", "batch", "threads", "min_positives")
     if args.input_size < 128:
         p.error("--input-size must be at least 128")
+    if args.hard_from is not None and args.hard_from < 0:
+        p.error("--hard-from must not be negative")
+    if args.hard_cap < 1.0:
+        p.error("--hard-cap must be at least 1")
+    args.command = shlex.join(
+        ["python", "-m", "drone_agent.vision.train", *(sys.argv[1:] if argv is None else argv)]
+    )
     print(json.dumps(train(args)))
 
 

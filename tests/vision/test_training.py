@@ -28,12 +28,12 @@ def _torch() -> None:
         service_missing("PyTorch (pip install -e '.[train]')")
 
 
-def _train_ssd(out: Path, cache: Path) -> None:
+def _train_ssd(out: Path, cache: Path, *extra: str) -> None:
     from drone_agent.vision import train
 
     train.main(
         ["--seed", "3", "--samples", "48", "--epochs", "1", "--batch", "16", "--threads", "1"]
-        + ["--cache-dir", str(cache), "--out", str(out)]
+        + ["--cache-dir", str(cache), "--out", str(out), *extra]
     )
 
 
@@ -56,6 +56,24 @@ def test_the_ssd_recipe_is_reproducible_from_its_seed_and_runs_in_the_detector(
         assert 0 <= d.score <= 1 and x1 > x0 and y1 > y0
 
 
+def test_a_continued_run_draws_hard_frames_and_records_how_its_model_was_made(
+    tmp_path: Path,
+) -> None:
+    first, second = tmp_path / "a.onnx", tmp_path / "b.onnx"
+    cache = tmp_path / "cache"
+    _train_ssd(first, cache)
+    _train_ssd(second, cache, "--init", str(first), "--epochs", "2", "--hard-from", "1")
+    record = json.loads(second.with_suffix(".json").read_text())
+    assert record["steps_done"] == 6 and record["hard_from"] == 1
+    assert record["command"].startswith("python -m drone_agent.vision.train --seed 3")
+    assert "--hard-from 1" in record["command"]
+    # The lineage: the run it continued, whose own record had no earlier stages.
+    (stage,) = record["stages"]
+    assert stage["init"] is None and stage["steps_done"] == 3 and "stages" not in stage
+    assert second.read_bytes() != first.read_bytes()  # it trained on from the first
+    make_detector("ssd", model_path=str(second), verifier_path=None)  # and the runtime loads it
+
+
 def test_the_verifier_recipe_exports_a_second_stage_the_detector_takes(tmp_path: Path) -> None:
     from drone_agent.vision import train_verifier
 
@@ -70,3 +88,42 @@ def test_the_verifier_recipe_exports_a_second_stage_the_detector_takes(tmp_path:
     detector = make_detector("ssd", verifier_path=str(out), score_threshold=0.0)
     scores = np.array([d.score for d in detector.detect(frame)])
     assert len(scores) and np.all((scores >= 0) & (scores <= 1))
+
+
+def test_hard_frames_are_drawn_more_often_but_never_more_than_the_cap() -> None:
+    import torch
+
+    from drone_agent.vision.train import hard_frame_order
+
+    loss = torch.ones(1000, dtype=torch.float64)
+    loss[:10] = 100.0  # hard: 50 times the mean, capped at 4
+    loss[10:20] = 0.0  # learnt: still drawn now and then
+    order = hard_frame_order(loss, 4.0, torch.Generator().manual_seed(0))
+    counts = torch.bincount(order, minlength=1000).double()
+    assert len(order) == 1000
+    hard, learnt, rest = counts[:10].mean(), counts[10:20].mean(), counts[20:].mean()
+    # Weights 4, 0.25 and 0.5 (the loss over the mean of 1.98): 8 and 0.5 times the rest.
+    assert 5.0 < hard / rest < 11.0
+    assert 0.0 < learnt < rest
+
+
+@pytest.mark.parametrize(
+    "bad",
+    [
+        ["--data-seeds", "0,x"],
+        ["--data-seeds", "2,2"],
+        ["--hard-from", "-1"],
+        ["--hard-cap", "0.5"],
+        ["--samples", "0"],
+    ],
+)
+def test_bad_training_options_are_refused_before_anything_is_rendered(
+    bad: list[str], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from drone_agent.vision import train
+
+    with pytest.raises(SystemExit) as exc:
+        train.main([*bad, "--cache-dir", str(tmp_path / "cache")])
+    assert exc.value.code == 2
+    assert "error:" in capsys.readouterr().err
+    assert not (tmp_path / "cache").exists()
