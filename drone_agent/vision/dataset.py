@@ -329,3 +329,11 @@ def _without_overlaps(decals: list[Decal]) -> list[Decal]:
 def resize_for_net(image: np.ndarray, size: int = 300) -> np.ndarray:
     """The network's view of a frame: squashed to ``size`` × ``size`` (as SSD does)."""
     return cv2.resize(image, (size, size), interpolation=cv2.INTER_AREA)
+
+
+def seed_list(text: str) -> list[int]:
+    """``0,2,4`` -> [0, 2, 4] (argparse reports the ValueError as an invalid value)."""
+    seeds = [int(v) for v in text.split(",")]
+    if any(v < 0 for v in seeds) or len(set(seeds)) != len(seeds):
+        raise ValueError(text)
+    return seeds

@@ -34,7 +34,7 @@ from drone_agent.vision.anchors import (
     make_anchors,
     match,
 )
-from drone_agent.vision.dataset import SceneSampler, resize_for_net
+from drone_agent.vision.dataset import SceneSampler, resize_for_net, seed_list
 from drone_agent.vision.fisheye import CameraCalibration
 from drone_agent.vision.progress import Progress
 from drone_agent.vision.ssd_net import SSDLite
@@ -444,14 +444,6 @@ def training_parser(
     p.add_argument("--cache-dir", default=str(CACHE_DIR))
     p.add_argument("--out", default=str(out))
     return p
-
-
-def seed_list(text: str) -> list[int]:
-    """``0,2,4`` -> [0, 2, 4] (argparse reports the ValueError as an invalid value)."""
-    seeds = [int(v) for v in text.split(",")]
-    if any(v < 0 for v in seeds) or len(set(seeds)) != len(seeds):
-        raise ValueError(text)
-    return seeds
 
 
 def parse_positive(

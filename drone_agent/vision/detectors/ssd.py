@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import replace
 from pathlib import Path
 
 import cv2
@@ -127,7 +128,10 @@ class SsdDetector(Detector):
         ).reshape(-1)[:top]
         return boxes_px[order], centers_px[order], scores[order]
 
-    def detect(self, image_bgr: np.ndarray) -> list[Detection]:
+    def verified(self, image_bgr: np.ndarray) -> list[tuple[Detection, bool]]:
+        """The proposals the verifier scores at least ``score_threshold``, each with whether its
+        crop shows the H's outline; scores before the outline's penalty (``detect`` applies it).
+        """
         check_frame(image_bgr)
         h, w = image_bgr.shape[:2]
         top = self.verify_top if self.verifier is not None else self.max_detections
@@ -147,15 +151,25 @@ class SsdDetector(Detector):
             x0, y0, x1, y1 = (float(v) for v in boxes_px[k])
             box = (max(0.0, x0), max(0.0, y0), min(w - 1.0, x1), min(h - 1.0, y1))
             center = (float(centers_px[k][0]), float(centers_px[k][1]))
-            score = float(scores[k])
             refined = refine_center(gray, box, center, self.lens) if gray is not None else None
             if refined is not None:
                 center = refined
-            elif self.verifier is not None:
-                score *= self.no_h_shape_factor  # the H's outline is evidence the crop lacks
-            if score >= self.score_threshold:
-                out.append(Detection(box_px=box, center_px=center, score=score))
-        out.sort(key=lambda d: -d.score)
+            detection = Detection(box_px=box, center_px=center, score=float(scores[k]))
+            out.append((detection, refined is not None))
+        return out
+
+    def detect(self, image_bgr: np.ndarray) -> list[Detection]:
+        return self.operate(self.verified(image_bgr), self.no_h_shape_factor, self.score_threshold)
+
+    def operate(
+        self, verified: list[tuple[Detection, bool]], no_h_shape_factor: float, threshold: float
+    ) -> list[Detection]:
+        """The detections at an operating point: a box without the H's outline keeps
+        ``no_h_shape_factor`` of its score (the outline is evidence its crop lacks), then the
+        threshold, then NMS on the verified boxes."""
+        factor = no_h_shape_factor if self.verifier is not None else 1.0
+        out = [d if outlined else replace(d, score=d.score * factor) for d, outlined in verified]
+        out = sorted((d for d in out if d.score >= threshold), key=lambda d: -d.score)
         return _suppress(out, self.nms_iou)[: self.max_detections]
 
 

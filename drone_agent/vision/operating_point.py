@@ -1,0 +1,167 @@
+"""Choose the SSD's operating point: the threshold and the penalty for a box without the H's outline.
+
+    python -m drone_agent.vision.operating_point --seeds 0,1,2 --negatives 3000
+    python -m drone_agent.vision.operating_point --seeds 3 --negatives 3000   # check it
+
+Runs the detector once per held-out frame (``evaluate``'s renders), keeps every
+verified box with its score and whether its crop showed the H's outline, then
+replays each point of the grid (``--factors`` × ``--thresholds``) on what it kept.
+The chosen point is the one with the most recall (the worst seed's) among those
+whose false detections on frames without a pad stay within ``--max-false-per-1000``
+on every seed. The last line is JSON: ``chosen`` and the whole grid.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from dataclasses import dataclass
+
+from drone_agent.vision.dataset import seed_list
+from drone_agent.vision.detectors.base import Detection
+from drone_agent.vision.detectors.ssd import SsdDetector
+from drone_agent.vision.evaluate import BANDS_M, LabelledFrame, rendered_frames, score_frame
+from drone_agent.vision.fisheye import CameraCalibration
+from drone_agent.vision.progress import Progress
+
+FACTORS = (0.8, 0.85, 0.9, 0.95, 1.0)
+THRESHOLDS = tuple(round(0.8 + 0.01 * k, 2) for k in range(19))  # 0.80 .. 0.98
+
+
+@dataclass
+class PointTally:
+    hits: int = 0
+    pads: int = 0
+    false_on_empty: int = 0
+    empty_frames: int = 0
+
+
+def replay(
+    detector: SsdDetector,
+    kept: list[tuple[LabelledFrame, list[tuple[Detection, bool]]]],
+    factors: tuple[float, ...],
+    thresholds: tuple[float, ...],
+) -> dict[tuple[float, float], PointTally]:
+    """Recall and false detections at every point, from the verified boxes of each frame."""
+    out: dict[tuple[float, float], PointTally] = {}
+    for factor in factors:
+        for threshold in thresholds:
+            t = out.setdefault((factor, threshold), PointTally())
+            for frame, verified in kept:
+                detections = detector.operate(verified, factor, threshold)
+                if frame.band == "no pad":
+                    t.empty_frames += 1
+                    t.false_on_empty += len(detections)
+                else:
+                    s = score_frame(detections, frame)
+                    t.hits += sum(s.hits)
+                    t.pads += s.pads
+    return out
+
+
+def choose(
+    per_seed: dict[int, dict[tuple[float, float], PointTally]], max_false_per_1000: float
+) -> tuple[float, float] | None:
+    """The point with the most recall on its worst seed whose false detections stay in bounds on
+    every seed (ties: the higher threshold)."""
+    best: tuple[float, tuple[float, float]] | None = None
+    points = next(iter(per_seed.values())).keys()
+    for point in sorted(points, key=lambda p: (p[1], p[0])):
+        tallies = [seed[point] for seed in per_seed.values()]
+        if any(
+            1000.0 * t.false_on_empty > max_false_per_1000 * max(1, t.empty_frames) for t in tallies
+        ):
+            continue
+        recall = min(t.hits / t.pads if t.pads else 0.0 for t in tallies)
+        if best is None or recall >= best[0]:
+            best = (recall, point)
+    return best[1] if best is not None else None
+
+
+def number_list(text: str) -> tuple[float, ...]:
+    return tuple(float(v) for v in text.split(","))
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    p.add_argument("--seeds", type=seed_list, default=[0, 1, 2], help="held-out set seeds")
+    p.add_argument("--model", help="ONNX model for the SSD (default: the committed one)")
+    p.add_argument("--verifier", help="ONNX model of the second stage (default: the committed one)")
+    p.add_argument("--per-band", type=int, default=250, help="frames with a pad per height band")
+    p.add_argument("--negatives", type=int, default=3000, help="frames without a pad per seed")
+    p.add_argument("--factors", type=number_list, default=FACTORS, help="e.g. 0.85,0.9,1")
+    p.add_argument("--thresholds", type=number_list, default=THRESHOLDS, help="e.g. 0.85,0.89")
+    p.add_argument("--max-false-per-1000", type=float, default=1.0)
+    args = p.parse_args(argv)
+    if args.per_band < 1 or args.negatives < 1:
+        p.error("--per-band and --negatives must be at least 1")
+    if not all(0.0 < f <= 1.0 for f in args.factors) or not all(
+        0.0 < t < 1.0 for t in args.thresholds
+    ):
+        p.error("factors must be within (0, 1] and thresholds within (0, 1)")
+    options: dict[str, object] = {"lens": CameraCalibration.load().model}
+    if args.model:
+        options["model_path"] = args.model
+    if args.verifier:
+        options["verifier_path"] = args.verifier
+    # Keep every box a grid point could accept: the replay applies the real cut.
+    floor = min(args.thresholds) * min(args.factors)
+    try:
+        detector = SsdDetector(score_threshold=floor, **options)  # type: ignore[arg-type]
+    except (ValueError, FileNotFoundError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    per_seed: dict[int, dict[tuple[float, float], PointTally]] = {}
+    total = len(args.seeds) * (args.per_band * len(BANDS_M) + args.negatives)
+    with Progress(total, "detect") as bar:
+        for seed in args.seeds:
+            kept = []
+            for frame in rendered_frames(seed, args.per_band, args.negatives):
+                kept.append((frame, detector.verified(frame.image)))
+                bar.update()
+            per_seed[seed] = replay(detector, kept, args.factors, args.thresholds)
+    chosen = choose(per_seed, args.max_false_per_1000)
+    grid = []
+    print(
+        f"{'factor':>6} {'thresh':>6}  " + "  ".join(f"seed {s}: recall false" for s in args.seeds)
+    )
+    for factor, threshold in sorted(per_seed[args.seeds[0]]):
+        seeds: dict[str, dict[str, float]] = {}
+        cells = []
+        for seed in args.seeds:
+            t = per_seed[seed][(factor, threshold)]
+            recall = t.hits / t.pads if t.pads else float("nan")
+            seeds[str(seed)] = {
+                "recall": round(recall, 4),
+                "false_detections": t.false_on_empty,
+                "empty_frames": t.empty_frames,
+            }
+            cells.append(f"{recall:>14.3f} {t.false_on_empty:>5d}")
+        mark = "  <- chosen" if (factor, threshold) == chosen else ""
+        print(f"{factor:>6.2f} {threshold:>6.2f}  " + "  ".join(cells) + mark)
+        grid.append({"factor": factor, "threshold": threshold, "seeds": seeds})
+    if chosen is None:
+        print(f"no point keeps false detections within {args.max_false_per_1000:g} per 1000")
+    else:
+        print(f"chosen: no_h_shape_factor {chosen[0]:g}, score_threshold {chosen[1]:g}")
+    print(
+        json.dumps(
+            {
+                "chosen": None
+                if chosen is None
+                else {"no_h_shape_factor": chosen[0], "score_threshold": chosen[1]},
+                "seeds": args.seeds,
+                "negatives": args.negatives,
+                "max_false_per_1000": args.max_false_per_1000,
+                "grid": grid,
+            }
+        )
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,99 @@
+"""Choosing the SSD's operating point by replaying what the detector verified once per frame."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from drone_agent.vision import operating_point as op
+from drone_agent.vision.dataset import SceneSampler
+from drone_agent.vision.detectors.base import Detection
+from drone_agent.vision.detectors.ssd import SCORE_THRESHOLD, SsdDetector
+from drone_agent.vision.evaluate import LabelledFrame
+from drone_agent.vision.fisheye import CameraCalibration
+
+
+def test_the_replay_gives_what_detect_gives_at_the_detectors_own_point() -> None:
+    lens = CameraCalibration.load().model
+    detector = SsdDetector(lens=lens)
+    floor = SsdDetector(lens=lens, score_threshold=0.5)
+    sampler = SceneSampler(CameraCalibration.load(), seed=4, split="eval")
+    seen = 0
+    for i in range(12):
+        image = sampler.sample(i, with_marker=i % 4 != 3).image
+        replayed = floor.operate(floor.verified(image), detector.no_h_shape_factor, SCORE_THRESHOLD)
+        assert replayed == detector.detect(image)
+        seen += len(replayed)
+    assert seen > 0, "no frame had a detection: the comparison proved nothing"
+
+
+def _frame(band: str, boxes: list[tuple[float, float, float, float]]) -> LabelledFrame:
+    b = np.array(boxes, float).reshape(-1, 4)
+    return LabelledFrame(
+        np.zeros((8, 8, 3), np.uint8), b, (b[:, :2] + b[:, 2:]) / 2, np.zeros((0, 4)), band
+    )
+
+
+def test_the_chosen_point_has_the_most_worst_seed_recall_within_the_false_detection_bound() -> None:
+    detector = SsdDetector(
+        verifier_path=None
+    )  # operate() needs no network; no verifier: no penalty
+    pad = (10.0, 10.0, 50.0, 50.0)
+
+    def kept(pad_score: float, false_score: float) -> list[tuple[LabelledFrame, list]]:
+        return [
+            (_frame("1-3 m", [pad]), [(Detection(pad, (30.0, 30.0), pad_score), True)]),
+            (_frame("no pad", []), [(Detection(pad, (30.0, 30.0), false_score), True)]),
+        ]
+
+    thresholds = (0.8, 0.9, 0.95)
+    # Seed A: the pad at 0.92, a look-alike at 0.85; seed B: the pad at 0.97, a look-alike at 0.93.
+    a = op.replay(detector, kept(0.92, 0.85), (1.0,), thresholds)
+    b = op.replay(detector, kept(0.97, 0.93), (1.0,), thresholds)
+    assert (a[(1.0, 0.8)].hits, a[(1.0, 0.8)].false_on_empty) == (1, 1)
+    assert (a[(1.0, 0.95)].hits, b[(1.0, 0.95)].hits) == (0, 1)
+    # 0.8 and 0.9 let a look-alike through on seed B (1 in 1 frame); 0.95 is clean but finds
+    # seed A's pad no more: the one point within bounds.
+    assert op.choose({0: a, 1: b}, max_false_per_1000=1.0) == (1.0, 0.95)
+    assert op.choose({0: a}, max_false_per_1000=1.0) == (1.0, 0.9)
+    assert op.choose({0: a, 1: b}, max_false_per_1000=0.0) == (1.0, 0.95)
+    never = op.replay(detector, kept(0.92, 0.99), (1.0,), thresholds)
+    assert op.choose({0: never}, max_false_per_1000=1.0) is None
+
+
+def test_the_command_prints_the_grid_and_its_choice_as_json(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    argv = ["--seeds", "5", "--per-band", "1", "--negatives", "4"]
+    assert op.main([*argv, "--factors", "0.9,1", "--thresholds", "0.85,0.95"]) == 0
+    out = capsys.readouterr().out.strip().splitlines()
+    result = json.loads(out[-1])
+    assert [(r["factor"], r["threshold"]) for r in result["grid"]] == [
+        (0.9, 0.85),
+        (0.9, 0.95),
+        (1.0, 0.85),
+        (1.0, 0.95),
+    ]
+    for row in result["grid"]:
+        assert row["seeds"]["5"]["empty_frames"] == 4
+        assert 0.0 <= row["seeds"]["5"]["recall"] <= 1.0
+    # Higher threshold, same factor: never more recall, never more false detections.
+    for f in (0.9, 1.0):
+        lo, hi = (
+            next(r for r in result["grid"] if r["factor"] == f and r["threshold"] == t)
+            for t in (0.85, 0.95)
+        )
+        assert hi["seeds"]["5"]["recall"] <= lo["seeds"]["5"]["recall"]
+        assert hi["seeds"]["5"]["false_detections"] <= lo["seeds"]["5"]["false_detections"]
+
+
+@pytest.mark.parametrize(
+    "bad",
+    [["--seeds", "0,a"], ["--factors", "1.5"], ["--thresholds", "0.5,x"], ["--negatives", "0"]],
+)
+def test_bad_options_are_refused(bad: list[str], capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as exc:
+        op.main(bad)
+    assert exc.value.code == 2 and "error:" in capsys.readouterr().err
