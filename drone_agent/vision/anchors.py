@@ -30,9 +30,19 @@ class AnchorSpec:
         return len(self.aspect_ratios) + 1
 
     @classmethod
-    def for_input(cls, input_size: int) -> AnchorSpec:
+    def for_input(cls, input_size: int, scales: tuple[float, ...] | None = None) -> AnchorSpec:
         """The spec of the SSDLite at a square ``input_size``: its six maps' sizes follow it."""
-        return cls(input_size=input_size, feature_sizes=feature_sizes_for(input_size))
+        spec = cls(input_size=input_size, feature_sizes=feature_sizes_for(input_size))
+        if scales is None:
+            return spec
+        if len(scales) != len(spec.scales) or any(
+            not 0.0 < a < b <= 1.0 for a, b in zip(scales, scales[1:], strict=False)
+        ):
+            raise ValueError(
+                f"anchor scales must be {len(spec.scales)} increasing fractions of the input "
+                f"in (0, 1], one more than the maps; got {list(scales)}"
+            )
+        return cls(input_size=input_size, feature_sizes=spec.feature_sizes, scales=scales)
 
 
 def feature_sizes_for(input_size: int) -> tuple[int, ...]:

@@ -250,7 +250,7 @@ def load_onnx_weights(model: SSDLite, path: str) -> None:
 def train(args: argparse.Namespace) -> dict[str, object]:
     torch.manual_seed(args.seed)
     torch.set_num_threads(args.threads)
-    spec = AnchorSpec.for_input(args.input_size)
+    spec = AnchorSpec.for_input(args.input_size, args.anchor_scales)
     anchors = make_anchors(spec)
     t0 = time.monotonic()
     data = build_dataset(
@@ -419,6 +419,11 @@ def has_bf16_matmul(cpuinfo: Path = Path("/proc/cpuinfo")) -> bool:
     return bool(flags & {"amx_bf16", "avx512_bf16"})
 
 
+def fraction_list(text: str) -> tuple[float, ...]:
+    """``0.03,0.1,...`` as floats (argparse names the function in its error)."""
+    return tuple(float(x) for x in text.split(","))
+
+
 def training_parser(
     doc: str | None, frames: tuple[str, int], epochs: int, batch: int, out: Path
 ) -> argparse.ArgumentParser:
@@ -474,6 +479,12 @@ def main(argv: list[str] | None = None) -> None:
         "and anchors follow)",
     )
     p.add_argument(
+        "--anchor-scales",
+        type=fraction_list,
+        help="seven increasing anchor sizes, fractions of the input: the six maps' and one "
+        "above (default 0.05,0.1,0.2,0.38,0.6,0.85,1)",
+    )
+    p.add_argument(
         "--min-positives",
         type=int,
         default=3,
@@ -499,6 +510,10 @@ def main(argv: list[str] | None = None) -> None:
         p.error("--hard-from must not be negative")
     if args.hard_cap < 1.0:
         p.error("--hard-cap must be at least 1")
+    try:
+        AnchorSpec.for_input(args.input_size, args.anchor_scales)
+    except ValueError as e:
+        p.error(str(e))
     args.command = shlex.join(
         ["python", "-m", "drone_agent.vision.train", *(sys.argv[1:] if argv is None else argv)]
     )

@@ -62,8 +62,21 @@ def test_a_continued_run_draws_hard_frames_and_records_how_its_model_was_made(
     first, second = tmp_path / "a.onnx", tmp_path / "b.onnx"
     cache = tmp_path / "cache"
     _train_ssd(first, cache)
-    _train_ssd(second, cache, "--init", str(first), "--epochs", "2", "--hard-from", "1")
+    small = "0.03,0.1,0.2,0.38,0.6,0.85,1"  # smaller first-map anchors than the first run's
+    _train_ssd(
+        second,
+        cache,
+        "--init",
+        str(first),
+        "--epochs",
+        "2",
+        "--hard-from",
+        "1",
+        "--anchor-scales",
+        small,
+    )
     record = json.loads(second.with_suffix(".json").read_text())
+    assert record["anchors"]["scales"] == [float(x) for x in small.split(",")]
     assert record["steps_done"] == 6 and record["hard_from"] == 1
     assert record["command"].startswith("python -m drone_agent.vision.train --seed 3")
     assert "--hard-from 1" in record["command"]
@@ -71,7 +84,9 @@ def test_a_continued_run_draws_hard_frames_and_records_how_its_model_was_made(
     (stage,) = record["stages"]
     assert stage["init"] is None and stage["steps_done"] == 3 and "stages" not in stage
     assert second.read_bytes() != first.read_bytes()  # it trained on from the first
-    make_detector("ssd", model_path=str(second), verifier_path=None)  # and the runtime loads it
+    # The runtime loads it, with the anchors it was trained on.
+    detector = make_detector("ssd", model_path=str(second), verifier_path=None)
+    assert detector.spec.scales[0] == 0.03
 
 
 def test_the_verifier_recipe_exports_a_second_stage_the_detector_takes(tmp_path: Path) -> None:
@@ -115,6 +130,9 @@ def test_hard_frames_are_drawn_more_often_but_never_more_than_the_cap() -> None:
         ["--hard-from", "-1"],
         ["--hard-cap", "0.5"],
         ["--samples", "0"],
+        ["--anchor-scales", "x"],
+        ["--anchor-scales", "0.05,0.1"],  # one per map and one above: seven
+        ["--anchor-scales", "0.1,0.05,0.2,0.38,0.6,0.85,1"],  # not increasing
     ],
 )
 def test_bad_training_options_are_refused_before_anything_is_rendered(
