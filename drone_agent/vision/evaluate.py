@@ -31,7 +31,14 @@ import numpy as np
 
 from drone_agent.vision.anchors import iou_matrix
 from drone_agent.vision.dataset import SceneSampler
-from drone_agent.vision.detectors import DETECTOR_NAMES, Detection, Detector, make_detector
+from drone_agent.vision.detectors import (
+    DETECTOR_NAMES,
+    Detection,
+    Detector,
+    add_ssd_model_options,
+    make_detector,
+    ssd_model_options,
+)
 from drone_agent.vision.detectors.ssd import SCORE_THRESHOLD
 from drone_agent.vision.fisheye import CameraCalibration, FisheyeModel
 from drone_agent.vision.progress import Progress
@@ -238,7 +245,7 @@ def evaluate(
     negatives = tallies.get("no pad", Tally())
     false_on_empty = sum(1 for s in negatives.scores if s >= threshold)
     sweep = {}
-    for th in (0.3, 0.5, 0.6, 0.7, 0.8, 0.85, 0.89, 0.9, 0.95):
+    for th in sorted({0.3, 0.5, 0.6, 0.7, 0.8, 0.85, 0.9, 0.95, threshold}):  # and the operating one
         tp_, tr_, _ = overall.at(th)
         fp_empty = sum(1 for s in negatives.scores if s >= th)
         sweep[f"{th:g}"] = {
@@ -311,12 +318,7 @@ def main(argv: list[str] | None = None) -> int:
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     p.add_argument("--detector", choices=DETECTOR_NAMES, default="ssd")
-    p.add_argument("--model", help="ONNX model for the SSD (default: the committed one)")
-    p.add_argument(
-        "--verifier",
-        help="ONNX model of the SSD's second stage, or 'none' for the network's own scores "
-        "(default: the committed one)",
-    )
+    add_ssd_model_options(p)
     p.add_argument("--seed", type=int, default=0, help="held-out set seed")
     p.add_argument("--per-band", type=int, default=250, help="frames with a pad per height band")
     p.add_argument("--negatives", type=int, default=1000, help="frames without a pad")
@@ -347,10 +349,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     if args.detector == "ssd":
         options["score_threshold"] = 0.05  # keep low scores for the precision/recall curve
-        if args.model:
-            options["model_path"] = args.model
-        if args.verifier:
-            options["verifier_path"] = None if args.verifier == "none" else args.verifier
+        options.update(ssd_model_options(args))
     else:
         options["min_score"] = 0.0
     try:

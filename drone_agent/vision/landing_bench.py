@@ -54,7 +54,14 @@ from drone_agent.sim.sensors import GNSS_RECEIVERS, Estimator, Gps, NoiseConfig,
 from drone_agent.sim.wind import WindConfig, WindModel
 from drone_agent.sim.world import World
 from drone_agent.vision.config import DescentProfile, EstimateFilter, LandingConfig
-from drone_agent.vision.detectors import DETECTOR_NAMES, Detection, Detector, make_detector
+from drone_agent.vision.detectors import (
+    DETECTOR_NAMES,
+    Detection,
+    Detector,
+    add_ssd_model_options,
+    make_detector,
+    ssd_model_options,
+)
 from drone_agent.vision.fisheye import CameraCalibration
 from drone_agent.vision.landing import LandingPhase, PrecisionLander, VehicleSample
 from drone_agent.vision.progress import Progress
@@ -460,6 +467,15 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--runs", type=int, default=50)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--detector", choices=DETECTOR_NAMES, default="ssd")
+    add_ssd_model_options(p)
+    p.add_argument(
+        "--operating-point",
+        type=float,
+        nargs=2,
+        metavar=("FACTOR", "THRESHOLD"),
+        help="the SSD's outline penalty and score threshold (`operating_point` chooses them; "
+        "default: the detector's own)",
+    )
     p.add_argument(
         "--profile",
         choices=[v.value for v in DescentProfile],
@@ -510,6 +526,10 @@ def main(argv: list[str] | None = None) -> int:
         p.error("--runs must be at least 1")
     if not 0 <= args.latency_steps <= 20:
         p.error("--latency-steps must be within 0..20")
+    if args.operating_point and not (
+        0.0 < args.operating_point[0] <= 1.0 and 0.0 < args.operating_point[1] < 1.0
+    ):
+        p.error("--operating-point: the factor must be within (0, 1] and the threshold (0, 1)")
     args.noise = GNSS_RECEIVERS[args.gnss]
     try:
         overrides = _overrides(args.set)
@@ -524,7 +544,10 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as exc:  # pydantic's ValidationError is a ValueError
         p.error(str(exc))
     try:
-        detector = make_detector(args.detector, lens=CameraCalibration.load().model)
+        options = ssd_model_options(args) if args.detector == "ssd" else {}
+        if args.operating_point and args.detector == "ssd":
+            options["no_h_shape_factor"], options["score_threshold"] = args.operating_point
+        detector = make_detector(args.detector, lens=CameraCalibration.load().model, **options)
     except (ValueError, FileNotFoundError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -541,6 +564,15 @@ def main(argv: list[str] | None = None) -> int:
         "profile": config.profile.value,
         "filter": config.filter.value,
         "detector": detector.name,
+        **(
+            {
+                "model": args.model,
+                "verifier": args.verifier,
+                "operating_point": args.operating_point,
+            }
+            if args.detector == "ssd"
+            else {}
+        ),
         "kp": list(config.kp),
         "gnss": args.gnss,
         "latency_steps": args.latency_steps,

@@ -19,6 +19,7 @@ import sys
 from dataclasses import dataclass
 
 from drone_agent.vision.dataset import seed_list
+from drone_agent.vision.detectors import add_ssd_model_options, ssd_model_options
 from drone_agent.vision.detectors.base import Detection
 from drone_agent.vision.detectors.ssd import SsdDetector
 from drone_agent.vision.evaluate import BANDS_M, LabelledFrame, rendered_frames, score_frame
@@ -88,8 +89,7 @@ def main(argv: list[str] | None = None) -> int:
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     p.add_argument("--seeds", type=seed_list, default=[0, 1, 2], help="held-out set seeds")
-    p.add_argument("--model", help="ONNX model for the SSD (default: the committed one)")
-    p.add_argument("--verifier", help="ONNX model of the second stage (default: the committed one)")
+    add_ssd_model_options(p, allow_no_verifier=False)
     p.add_argument("--per-band", type=int, default=250, help="frames with a pad per height band")
     p.add_argument("--negatives", type=int, default=3000, help="frames without a pad per seed")
     p.add_argument("--factors", type=number_list, default=FACTORS, help="e.g. 0.85,0.9,1")
@@ -102,11 +102,9 @@ def main(argv: list[str] | None = None) -> int:
         0.0 < t < 1.0 for t in args.thresholds
     ):
         p.error("factors must be within (0, 1] and thresholds within (0, 1)")
-    options: dict[str, object] = {"lens": CameraCalibration.load().model}
-    if args.model:
-        options["model_path"] = args.model
-    if args.verifier:
-        options["verifier_path"] = args.verifier
+    if args.verifier == "none":
+        p.error("the operating point is the verifier's: --verifier none has none")
+    options = {"lens": CameraCalibration.load().model, **ssd_model_options(args)}
     # Keep every box a grid point could accept: the replay applies the real cut.
     floor = min(args.thresholds) * min(args.factors)
     try:

@@ -12,6 +12,7 @@ from drone_agent.sim.world import World
 from drone_agent.vision import landing_bench
 from drone_agent.vision.config import LandingConfig
 from drone_agent.vision.detectors import Detection, Detector
+from drone_agent.vision.detectors.ssd import DEFAULT_MODEL_PATH
 from drone_agent.vision.fisheye import CameraCalibration
 
 
@@ -20,7 +21,9 @@ def test_one_run_lands_on_the_marker_and_ends_with_the_figures(
 ) -> None:
     figure = tmp_path / "fig7.png"
     argv = ["--runs", "1", "--seed", "3", "--figure", str(figure)]
-    assert landing_bench.main([*argv, "--set", "acquire_timeout_s=12"]) == 0
+    # The committed SSD named as a candidate would be, at its own operating point.
+    candidate = ["--model", str(DEFAULT_MODEL_PATH), "--operating-point", "0.9", "0.89"]
+    assert landing_bench.main([*argv, *candidate, "--set", "acquire_timeout_s=12"]) == 0
     out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     for key in (
         "touchdown_error_mean_m",
@@ -37,6 +40,8 @@ def test_one_run_lands_on_the_marker_and_ends_with_the_figures(
     assert out["touchdown_error_max_m"] < 0.3
     assert 0.0 < out["true_rmse_m"] < 0.3
     assert out["settings"] == {"acquire_timeout_s": 12} and out["latency_steps"] == 1
+    assert out["model"] == str(DEFAULT_MODEL_PATH) and out["verifier"] is None
+    assert out["operating_point"] == [0.9, 0.89]
     bands = {(b["from_m"], b["to_m"]): b for b in out["height_bands"]}
     low, high = bands[(1.0, 3.0)], bands[(6.0, 11.0)]
     assert low["fixes"] > 0 and high["fixes"] > 0
@@ -91,12 +96,23 @@ def test_height_bands_pool_every_run_by_height() -> None:
         ["--set", "acquire_timeout_s"],
         ["--set", "acquire_timeout_s=-3"],
         ["--latency-steps", "-1"],
+        ["--operating-point", "0", "0.89"],
+        ["--operating-point", "0.9", "1"],
     ],
 )
 def test_bad_arguments_are_refused(bad: list[str]) -> None:
     with pytest.raises(SystemExit) as exc:
         landing_bench.main(bad)
     assert exc.value.code == 2
+
+
+def test_a_missing_candidate_model_is_an_error_before_any_run(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    missing = tmp_path / "nope.onnx"
+    assert landing_bench.main(["--model", str(missing), "--figure", str(tmp_path / "f.png")]) == 2
+    assert "nope.onnx" in capsys.readouterr().err
+    assert not (tmp_path / "f.png").exists()
 
 
 class _Blind(Detector):

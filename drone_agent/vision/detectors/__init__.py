@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 from typing import Any
 
 from drone_agent.vision.detectors.base import Detection, Detector
@@ -22,4 +23,32 @@ def make_detector(name: str, **options: Any) -> Detector:
     raise ValueError(f"unknown detector {name!r}: choose one of {', '.join(DETECTOR_NAMES)}")
 
 
-__all__ = ["DETECTOR_NAMES", "Detection", "Detector", "make_detector"]
+def add_ssd_model_options(p: argparse.ArgumentParser, *, allow_no_verifier: bool = True) -> None:
+    """``--model`` and ``--verifier``: the commands that score the SSD also score a candidate."""
+    p.add_argument("--model", help="ONNX model for the SSD (default: the committed one)")
+    p.add_argument(
+        "--verifier",
+        help="ONNX model of the SSD's second stage"
+        + (", or 'none' for the network's own scores" if allow_no_verifier else "")
+        + " (default: the committed one)",
+    )
+
+
+def ssd_model_options(args: argparse.Namespace) -> dict[str, Any]:
+    """The ``SsdDetector`` options those two flags ask for (none: the committed models)."""
+    options: dict[str, Any] = {}
+    if args.model:
+        options["model_path"] = args.model
+    if args.verifier:
+        options["verifier_path"] = None if args.verifier == "none" else args.verifier
+    return options
+
+
+__all__ = [
+    "DETECTOR_NAMES",
+    "Detection",
+    "Detector",
+    "add_ssd_model_options",
+    "make_detector",
+    "ssd_model_options",
+]
