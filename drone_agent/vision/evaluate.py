@@ -245,7 +245,8 @@ def evaluate(
     negatives = tallies.get("no pad", Tally())
     false_on_empty = sum(1 for s in negatives.scores if s >= threshold)
     sweep = {}
-    for th in sorted({0.3, 0.5, 0.6, 0.7, 0.8, 0.85, 0.9, 0.95, threshold}):  # and the operating one
+    sweep_points = {0.3, 0.5, 0.6, 0.7, 0.8, 0.85, 0.9, 0.95, threshold}  # and the operating one
+    for th in sorted(sweep_points):
         tp_, tr_, _ = overall.at(th)
         fp_empty = sum(1 for s in negatives.scores if s >= th)
         sweep[f"{th:g}"] = {
