@@ -8,13 +8,18 @@ verified box with its score and whether its crop showed the H's outline, then
 replays each point of the grid (``--factors`` × ``--thresholds``) on what it kept.
 The chosen point is the one with the most recall (the worst seed's) among those
 whose false detections on frames without a pad stay within ``--max-false-per-1000``
-on every seed. The last line is JSON: ``chosen`` and the whole grid.
+on every seed and, pooled over the seeds, with ``--confidence`` (0.95): the count's
+one-sided Poisson upper bound must be within the target too, since a handful of
+false detections in a few thousand frames cannot tell 0.7 per 1000 from 1.5 (0 in
+9 000 frames bounds the rate at 0.33 per 1000, 3 at 0.86, 4 at 1.02). The last line
+is JSON: ``chosen`` and the whole grid.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from dataclasses import dataclass
 
@@ -61,11 +66,30 @@ def replay(
     return out
 
 
+def poisson_upper_bound(count: int, confidence: float) -> float:
+    """The one-sided upper confidence bound of a Poisson mean seen as ``count`` events."""
+    alpha = 1.0 - confidence
+
+    def cdf(mean: float) -> float:  # P(X <= count), summed in log space
+        return sum(
+            math.exp(k * math.log(mean) - mean - math.lgamma(k + 1)) for k in range(count + 1)
+        )
+
+    lo, hi = 0.0, count + 10.0 * math.sqrt(count + 1.0) + 10.0
+    for _ in range(100):  # the cdf falls as the mean grows: bisect for cdf = alpha
+        mid = (lo + hi) / 2
+        lo, hi = (mid, hi) if cdf(mid) > alpha else (lo, mid)
+    return hi
+
+
 def choose(
-    per_seed: dict[int, dict[tuple[float, float], PointTally]], max_false_per_1000: float
+    per_seed: dict[int, dict[tuple[float, float], PointTally]],
+    max_false_per_1000: float,
+    confidence: float = 0.0,
 ) -> tuple[float, float] | None:
     """The point with the most recall on its worst seed whose false detections stay in bounds on
-    every seed (ties: the higher threshold)."""
+    every seed and, with ``confidence`` > 0, whose pooled count's upper bound does too (ties: the
+    higher threshold)."""
     best: tuple[float, tuple[float, float]] | None = None
     points = next(iter(per_seed.values())).keys()
     for point in sorted(points, key=lambda p: (p[1], p[0])):
@@ -74,6 +98,11 @@ def choose(
             1000.0 * t.false_on_empty > max_false_per_1000 * max(1, t.empty_frames) for t in tallies
         ):
             continue
+        if confidence > 0.0:
+            false = sum(t.false_on_empty for t in tallies)
+            frames = max(1, sum(t.empty_frames for t in tallies))
+            if 1000.0 * poisson_upper_bound(false, confidence) > max_false_per_1000 * frames:
+                continue
         recall = min(t.hits / t.pads if t.pads else 0.0 for t in tallies)
         if best is None or recall >= best[0]:
             best = (recall, point)
@@ -95,7 +124,16 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--factors", type=number_list, default=FACTORS, help="e.g. 0.85,0.9,1")
     p.add_argument("--thresholds", type=number_list, default=THRESHOLDS, help="e.g. 0.85,0.89")
     p.add_argument("--max-false-per-1000", type=float, default=1.0)
+    p.add_argument(
+        "--confidence",
+        type=float,
+        default=0.95,
+        help="the pooled false-detection count's upper bound at this confidence must be within "
+        "the target too (0: the counts alone)",
+    )
     args = p.parse_args(argv)
+    if not 0.0 <= args.confidence < 1.0:
+        p.error("--confidence must be within [0, 1)")
     if args.per_band < 1 or args.negatives < 1:
         p.error("--per-band and --negatives must be at least 1")
     if not all(0.0 < f <= 1.0 for f in args.factors) or not all(
@@ -121,7 +159,7 @@ def main(argv: list[str] | None = None) -> int:
                 kept.append((frame, detector.verified(frame.image)))
                 bar.update()
             per_seed[seed] = replay(detector, kept, args.factors, args.thresholds)
-    chosen = choose(per_seed, args.max_false_per_1000)
+    chosen = choose(per_seed, args.max_false_per_1000, args.confidence)
     grid = []
     print(
         f"{'factor':>6} {'thresh':>6}  " + "  ".join(f"seed {s}: recall false" for s in args.seeds)
@@ -142,7 +180,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{factor:>6.2f} {threshold:>6.2f}  " + "  ".join(cells) + mark)
         grid.append({"factor": factor, "threshold": threshold, "seeds": seeds})
     if chosen is None:
-        print(f"no point keeps false detections within {args.max_false_per_1000:g} per 1000")
+        print(
+            f"no point keeps false detections within {args.max_false_per_1000:g} per 1000 "
+            f"(at {args.confidence:g} confidence)"
+        )
     else:
         print(f"chosen: no_h_shape_factor {chosen[0]:g}, score_threshold {chosen[1]:g}")
     print(
@@ -154,6 +195,7 @@ def main(argv: list[str] | None = None) -> int:
                 "seeds": args.seeds,
                 "negatives": args.negatives,
                 "max_false_per_1000": args.max_false_per_1000,
+                "confidence": args.confidence,
                 "grid": grid,
             }
         )

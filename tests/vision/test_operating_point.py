@@ -63,6 +63,29 @@ def test_the_chosen_point_has_the_most_worst_seed_recall_within_the_false_detect
     assert op.choose({0: never}, max_false_per_1000=1.0) is None
 
 
+def test_with_confidence_a_few_false_detections_in_a_few_thousand_frames_are_not_enough() -> None:
+    # Two points on three seeds of 3 000 frames without a pad: both have at most 1 per 1 000
+    # on each seed, but 4 in 9 000 could be a rate of 1.02 per 1 000 (95 % upper bound).
+    def seeds(false: list[int], recall: float) -> list[op.PointTally]:
+        return [op.PointTally(round(1000 * recall), 1000, f, 3000) for f in false]
+
+    loose, strict = (0.95, 0.93), (0.95, 0.94)
+    per_seed = {
+        seed: {loose: a, strict: b}
+        for seed, a, b in zip(
+            (0, 1, 2), seeds([1, 3, 0], 0.76), seeds([0, 0, 0], 0.74), strict=True
+        )
+    }
+    assert op.choose(per_seed, max_false_per_1000=1.0) == loose  # the counts alone
+    assert op.choose(per_seed, max_false_per_1000=1.0, confidence=0.95) == strict
+    # 3 in 9 000 is within the bound (0.86 per 1 000), and then the recall decides.
+    per_seed[1][loose] = op.PointTally(760, 1000, 2, 3000)
+    assert op.choose(per_seed, max_false_per_1000=1.0, confidence=0.95) == loose
+    # The exact Poisson bounds: 0 events -> 3.00, 1 -> 4.74, 3 -> 7.75 (one-sided 95 %).
+    for count, bound in ((0, 2.996), (1, 4.744), (3, 7.754)):
+        assert op.poisson_upper_bound(count, 0.95) == pytest.approx(bound, abs=1e-3)
+
+
 def test_the_command_prints_the_grid_and_its_choice_as_json(
     capsys: pytest.CaptureFixture[str],
 ) -> None:
@@ -70,6 +93,7 @@ def test_the_command_prints_the_grid_and_its_choice_as_json(
     assert op.main([*argv, "--factors", "0.9,1", "--thresholds", "0.85,0.95"]) == 0
     out = capsys.readouterr().out.strip().splitlines()
     result = json.loads(out[-1])
+    assert result["confidence"] == 0.95
     assert [(r["factor"], r["threshold"]) for r in result["grid"]] == [
         (0.9, 0.85),
         (0.9, 0.95),
@@ -91,7 +115,14 @@ def test_the_command_prints_the_grid_and_its_choice_as_json(
 
 @pytest.mark.parametrize(
     "bad",
-    [["--seeds", "0,a"], ["--factors", "1.5"], ["--thresholds", "0.5,x"], ["--negatives", "0"]],
+    [
+        ["--seeds", "0,a"],
+        ["--factors", "1.5"],
+        ["--thresholds", "0.5,x"],
+        ["--negatives", "0"],
+        ["--confidence", "1"],
+        ["--verifier", "none"],
+    ],
 )
 def test_bad_options_are_refused(bad: list[str], capsys: pytest.CaptureFixture[str]) -> None:
     with pytest.raises(SystemExit) as exc:
