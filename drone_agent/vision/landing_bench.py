@@ -53,15 +53,9 @@ from drone_agent.sim.rotation import quat_to_mat
 from drone_agent.sim.sensors import GNSS_RECEIVERS, Estimator, Gps, NoiseConfig, RangeFinder
 from drone_agent.sim.wind import WindConfig, WindModel
 from drone_agent.sim.world import World
+from drone_agent.vision import detectors
 from drone_agent.vision.config import DescentProfile, EstimateFilter, LandingConfig
-from drone_agent.vision.detectors import (
-    DETECTOR_NAMES,
-    Detection,
-    Detector,
-    add_ssd_model_options,
-    make_detector,
-    ssd_model_options,
-)
+from drone_agent.vision.detectors import DETECTOR_NAMES, Detection, Detector, make_detector
 from drone_agent.vision.fisheye import CameraCalibration
 from drone_agent.vision.landing import LandingPhase, PrecisionLander, VehicleSample
 from drone_agent.vision.progress import Progress
@@ -467,7 +461,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--runs", type=int, default=50)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--detector", choices=DETECTOR_NAMES, default="ssd")
-    add_ssd_model_options(p)
+    detectors.add_ssd_model_options(p)
     p.add_argument(
         "--operating-point",
         type=float,
@@ -544,7 +538,7 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as exc:  # pydantic's ValidationError is a ValueError
         p.error(str(exc))
     try:
-        options = ssd_model_options(args) if args.detector == "ssd" else {}
+        options = detectors.ssd_model_options(args) if args.detector == "ssd" else {}
         if args.operating_point and args.detector == "ssd":
             options["no_h_shape_factor"], options["score_threshold"] = args.operating_point
         detector = make_detector(args.detector, lens=CameraCalibration.load().model, **options)
