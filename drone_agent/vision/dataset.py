@@ -337,3 +337,8 @@ def seed_list(text: str) -> list[int]:
     if any(v < 0 for v in seeds) or len(set(seeds)) != len(seeds):
         raise ValueError(text)
     return seeds
+
+
+def number_list(text: str) -> tuple[float, ...]:
+    """``0.85,0.9,1`` -> (0.85, 0.9, 1.0) (argparse reports the ValueError as an invalid value)."""
+    return tuple(float(v) for v in text.split(","))

@@ -23,7 +23,7 @@ import math
 import sys
 from dataclasses import dataclass
 
-from drone_agent.vision.dataset import seed_list
+from drone_agent.vision.dataset import number_list, seed_list
 from drone_agent.vision.detectors import add_ssd_model_options, ssd_model_options
 from drone_agent.vision.detectors.base import Detection
 from drone_agent.vision.detectors.ssd import SsdDetector
@@ -107,10 +107,6 @@ def choose(
         if best is None or recall >= best[0]:
             best = (recall, point)
     return best[1] if best is not None else None
-
-
-def number_list(text: str) -> tuple[float, ...]:
-    return tuple(float(v) for v in text.split(","))
 
 
 def main(argv: list[str] | None = None) -> int:

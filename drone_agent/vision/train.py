@@ -34,7 +34,7 @@ from drone_agent.vision.anchors import (
     make_anchors,
     match,
 )
-from drone_agent.vision.dataset import SceneSampler, resize_for_net, seed_list
+from drone_agent.vision.dataset import SceneSampler, number_list, resize_for_net, seed_list
 from drone_agent.vision.fisheye import CameraCalibration
 from drone_agent.vision.progress import Progress
 from drone_agent.vision.ssd_net import SSDLite
@@ -419,11 +419,6 @@ def has_bf16_matmul(cpuinfo: Path = Path("/proc/cpuinfo")) -> bool:
     return bool(flags & {"amx_bf16", "avx512_bf16"})
 
 
-def fraction_list(text: str) -> tuple[float, ...]:
-    """``0.03,0.1,...`` as floats (argparse names the function in its error)."""
-    return tuple(float(x) for x in text.split(","))
-
-
 def training_parser(
     doc: str | None, frames: tuple[str, int], epochs: int, batch: int, out: Path
 ) -> argparse.ArgumentParser:
@@ -480,7 +475,7 @@ def main(argv: list[str] | None = None) -> None:
     )
     p.add_argument(
         "--anchor-scales",
-        type=fraction_list,
+        type=number_list,
         help="seven increasing anchor sizes, fractions of the input: the six maps' and one "
         "above (default 0.05,0.1,0.2,0.38,0.6,0.85,1)",
     )
