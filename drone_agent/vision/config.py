@@ -36,6 +36,11 @@ class EstimateFilter(StrEnum):
     RELATIVE = "relative"  # the same on the marker's offset from the vehicle: immune to GPS drift
 
 
+class EstimateFrame(StrEnum):
+    NAVIGATION = "navigation"  # the autopilot's EKF position: moves with the GPS's wander
+    ODOMETRY = "odometry"  # from the first sighting on, the EKF's velocity integrated: does not
+
+
 class LandingConfig(BaseModel):
     model_config = ConfigDict(frozen=True, extra="forbid")
 
@@ -122,6 +127,11 @@ class LandingConfig(BaseModel):
 
     # -- estimate filter
     filter: EstimateFilter = EstimateFilter.RELATIVE
+    frame: EstimateFrame = Field(
+        EstimateFrame.ODOMETRY,
+        description="the frame L is kept and reported in (landing_frame.py); a position landing "
+        "always flies to L carried into the autopilot's frame",
+    )
     filter_process_std_m_s: float = Field(
         0.05, ge=0.0, description="random walk of the marker estimate (GPS drift)"
     )

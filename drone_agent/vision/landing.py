@@ -7,13 +7,15 @@ setpoint_rate_hz``, stream the result through MAVSDK offboard)::
     step = lander.update(sample, detector.detect(frame))
     vehicle.set_velocity_ned(*step.velocity_ned_m_s, yaw_rad=step.yaw_rad)
     for kind, message, body in step.events: emit(kind, message, **body)
-    if step.give_up: position landing on step.estimate_geo or dp_n
+    if step.give_up: position landing on step.target_geo or dp_n
     if step.touchdown: stop streaming, the vehicle is on the pad
 
 Frames and units: NED metres about ``reference`` (a GeoPoint; the agent uses
 dp_n, so ``target_guess_ned_m`` is (0, 0, 0) and estimates come back as lat/lon
 in ``LandingStep.estimate_geo``); ``VehicleSample.position_ned_m`` is the
-vehicle's centre of mass in that frame, ``R_ned_body`` rotates body FRD into
+vehicle's centre of mass in that frame (the autopilot's: the lander re-expresses it in the
+landing's own frame, ``landing_frame.py``, so that GPS wander does not move L; ``target_geo``
+is L back in the autopilot's frame), ``R_ned_body`` rotates body FRD into
 NED (``VehicleSample.from_euler`` builds it from roll/pitch/yaw), ``range_m`` is
 the downward range finder's distance along the beam (None or invalid → the
 height comes from the altitude against the target's altitude). The camera
@@ -32,7 +34,7 @@ used, and the descent goes on on the last estimate. Every decision is an event.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from enum import StrEnum
 from typing import Any
 
@@ -51,6 +53,7 @@ from drone_agent.vision.geolocate import (
     relative_position,
 )
 from drone_agent.vision.guidance import descent_speed, horizontal_velocity
+from drone_agent.vision.landing_frame import LandingFrame
 from skydrop_contracts.enums import EventKind
 from skydrop_contracts.geo import GeoPoint, LocalProjection
 
@@ -151,7 +154,7 @@ class LandingStep:
     yaw_rad: float  # heading setpoint: the heading the landing started with
     phase: LandingPhase
     detected: bool  # a usable detection in this step's frame
-    estimate_ned_m: np.ndarray | None  # L: the filtered (or latest) marker estimate
+    estimate_ned_m: np.ndarray | None  # L: the filtered (or latest) estimate, landing frame
     estimate_geo: GeoPoint | None  # the same in lat/lon/AMSL, when a reference was given
     fix_ned_m: np.ndarray | None  # this frame's own GeoLocation, None when not seen
     height_m: float | None  # lens height above the pad used for the fix
@@ -159,8 +162,10 @@ class LandingStep:
     #: relative to the vehicle, with no GPS error in it when the filter is the relative one.
     offset_m: float | None = None
     touchdown: bool = False
-    give_up: bool = False  # land by position (on estimate_geo if any, else dp_n)
+    give_up: bool = False  # land by position (on target_geo if any, else dp_n)
     events: list[LandingEvent] = field(default_factory=list)
+    #: L in the autopilot's frame now: where a position landing on the estimate flies.
+    target_geo: GeoPoint | None = None
 
     @property
     def done(self) -> bool:
@@ -183,6 +188,7 @@ class PrecisionLander:
         self.guess = np.asarray(target_guess_ned_m, np.float64)
         self.projection = LocalProjection.at(reference) if reference is not None else None
         self.filter = make_filter(config)
+        self.frame = LandingFrame(config.frame)
         self.phase = LandingPhase.ACQUIRING
         self._t0: float | None = None
         self._yaw: float | None = None
@@ -285,8 +291,14 @@ class PrecisionLander:
         lags the control loop). The fix is geolocated from that pose and the filter told so (the
         relative one carries the offset seen then to now by the velocity); the rest of the step
         runs on ``s``, since a step run on the old pose would steer from where the vehicle was.
+        Both are samples in the autopilot's frame.
         """
         c = self.config
+        s = replace(s, position_ned_m=self.frame.track(s.t_s, s.position_ned_m, s.velocity_ned_m_s))
+        if seen is not None:
+            seen = replace(
+                seen, position_ned_m=self.frame.to_landing(seen.t_s, seen.position_ned_m)
+            )
         events: list[LandingEvent] = []
         t = s.t_s
         if self._t0 is None:
@@ -342,6 +354,7 @@ class PrecisionLander:
                 )
             self._last_seen_t = t
             self.phase = LandingPhase.DESCENDING
+            self.frame.start_odometry()
         estimate = self.filter.estimate_ned_m
 
         if (
@@ -564,6 +577,7 @@ class PrecisionLander:
             detected=detected,
             estimate_ned_m=estimate,
             estimate_geo=self._geo(estimate),
+            target_geo=None if estimate is None else self._geo(self.frame.to_navigation(estimate)),
             fix_ned_m=fix,
             height_m=height,
             offset_m=None

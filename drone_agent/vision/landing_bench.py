@@ -17,11 +17,15 @@ its result), with the pose it was taken in, as in the agent.
 Figures: touchdown error (true centre of mass to true marker, horizontal);
 the paper's RMSE (each run's marker estimates L during the descent against the
 mean of its estimates between 0 and 0.5 m height, then averaged over runs) as
-the paper computes it, which also counts how the navigation frame (the EKF's
-position: GPS drift and noise) moved during the descent, and the same with the
-navigation error taken out; the RMSE of L against the true marker in the
-navigation frame of that instant (true marker + the navigation error: the frame
-the guidance steers in, so that L − vehicle is what the guidance flies on); the
+the paper computes it, on L in the lander's frame (``landing.frame``: its
+odometry by default, which GPS wander does not move; ``--set frame=navigation``
+keeps the EKF's), which also counts how that frame moved during the descent;
+the same with the frame's error taken out (``paper_rmse_nav_free_m``), and on L
+carried into the EKF's frame (``paper_rmse_autopilot_frame_m``: what it is in
+the autopilot's frame, which a standalone receiver's wander moves); the RMSE of
+L against the true marker in the lander's frame of that instant (true marker +
+that frame's error: the frame the guidance steers in, so that L − vehicle is
+what the guidance flies on); the
 per-frame GeoLocation error (each fix against the same reference: the vision
 alone); both per band of height; the detection rate (frames with the pad in
 view in which it was found); time to land. A run whose marker is never found
@@ -116,6 +120,7 @@ class RunResult:
     detection_rate: float
     paper_rmse_m: float
     paper_rmse_nav_free_m: float
+    paper_rmse_autopilot_frame_m: float
     true_rmse_m: float
     fix_true_rmse_m: float
     heights: list[float] = field(default_factory=list)  # of the frames the pad was found in
@@ -179,11 +184,12 @@ def run_one(
     lander = PrecisionLander(config, calibration, lander_guess)
     t0 = t
     in_view = found = 0
-    # per frame not yet detected: the pose it was taken in, its detections, the pad in view, the
-    # navigation error then (EKF position - truth: the frame its fix is in)
+    # per frame not yet detected: the pose it was taken in (the autopilot's), its detections, the
+    # pad in view, the true position then
     frames: deque[tuple[VehicleSample, list[Detection], bool, np.ndarray]] = deque()
     # height, this step's fix, the estimate L, the navigation error now and at the fix's frame
-    log: list[tuple[float, np.ndarray | None, np.ndarray, np.ndarray, np.ndarray]] = []
+    # (the lander's frame - truth: the frame its estimates are in), L in the autopilot's frame
+    log: list[tuple[float, np.ndarray | None, np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
     landed = gave_up = False
     while t - t0 < max_s:
         state = mc.state
@@ -202,23 +208,40 @@ def run_one(
         visible = renderer.project_marker(
             "destination", np.array(state.position_ned_m), R_true
         ).visible
-        nav_error = np.array(est.position_ned_m[:2]) - np.array(state.position_ned_m[:2])
-        frames.append((sample, detector.detect(frame), visible, nav_error))
+        truth = np.array(state.position_ned_m)
+        frames.append((sample, detector.detect(frame), visible, truth))
         if len(frames) > latency_steps:
-            seen, detections, visible, seen_nav_error = frames.popleft()
+            seen, detections, visible, seen_truth = frames.popleft()
             step = lander.update(sample, detections, seen=None if seen is sample else seen)
         else:
             step = lander.update(sample, [])
-            visible, seen_nav_error = False, nav_error
+            seen, visible, seen_truth = sample, False, truth
+        nav_error = (lander.frame.to_landing(t, sample.position_ned_m) - truth)[:2]
+        seen_nav_error = (lander.frame.to_landing(seen.t_s, seen.position_ned_m) - seen_truth)[:2]
         if visible:  # the pad was in the frame this step's detections come from
             in_view += 1
             found += step.detected
         if step.estimate_ned_m is not None and step.height_m is not None:
             fix = step.fix_ned_m[:2] if step.fix_ned_m is not None else None
-            log.append((step.height_m, fix, step.estimate_ned_m[:2], nav_error, seen_nav_error))
+            in_autopilot = lander.frame.to_navigation(step.estimate_ned_m)[:2]
+            log.append(
+                (
+                    step.height_m,
+                    fix,
+                    step.estimate_ned_m[:2],
+                    nav_error,
+                    seen_nav_error,
+                    in_autopilot,
+                )
+            )
         if step.give_up:
             gave_up = True
-            target = _position_landing_target(step.estimate_ned_m, lander_guess)
+            target = _position_landing_target(
+                None
+                if step.estimate_ned_m is None
+                else lander.frame.to_navigation(step.estimate_ned_m),
+                lander_guess,
+            )
             t, landed = _position_landing(mc, gps, estimator, target, t, t0 + max_s, dt)
             break
         vn, ve, vd = (float(v) for v in step.velocity_ned_m_s)
@@ -237,6 +260,7 @@ def run_one(
     heights = np.array([e[0] for e in log])
     es = np.array([e[2] for e in log]).reshape(-1, 2)
     nav = np.array([e[3] for e in log]).reshape(-1, 2)
+    es_autopilot = np.array([e[5] for e in log]).reshape(-1, 2)
     seen = np.array([e[1] is not None for e in log], bool)
     fx = np.array([e[1] for e in log if e[1] is not None]).reshape(-1, 2)
     fx_nav = np.array([e[4] for e in log if e[1] is not None]).reshape(-1, 2)
@@ -261,6 +285,7 @@ def run_one(
         detection_rate=found / in_view if in_view else 0.0,
         paper_rmse_m=paper(es),
         paper_rmse_nav_free_m=paper(es - nav),
+        paper_rmse_autopilot_frame_m=paper(es_autopilot),
         true_rmse_m=_rmse(estimate_errors),
         fix_true_rmse_m=_rmse(fix_errors[descent[seen]]),
         heights=heights[seen].tolist(),
@@ -331,6 +356,7 @@ def summarize(results: list[RunResult]) -> dict[str, float | int]:
         "touchdown_error_max_m": round(float(errs.max()), 4),
         "paper_rmse_m": mean("paper_rmse_m"),
         "paper_rmse_nav_free_m": mean("paper_rmse_nav_free_m"),
+        "paper_rmse_autopilot_frame_m": mean("paper_rmse_autopilot_frame_m"),
         "true_rmse_m": mean("true_rmse_m"),
         "per_frame_true_rmse_m": mean("fix_true_rmse_m"),
         "detection_rate": mean("detection_rate"),

@@ -14,11 +14,18 @@ import pytest
 
 from drone_agent.sim.camera import CameraRenderer
 from drone_agent.sim.world import World
-from drone_agent.vision.config import DescentProfile, EstimateFilter, LandingConfig, NotFoundPolicy
+from drone_agent.vision.config import (
+    DescentProfile,
+    EstimateFilter,
+    EstimateFrame,
+    LandingConfig,
+    NotFoundPolicy,
+)
 from drone_agent.vision.detectors.base import Detection
 from drone_agent.vision.fisheye import CameraCalibration, rotation_from_rpy
 from drone_agent.vision.landing import LandingPhase, LandingStep, PrecisionLander, VehicleSample
 from skydrop_contracts.enums import EventKind
+from skydrop_contracts.geo import LocalProjection
 
 from .conftest import marker_down, range_reading
 
@@ -61,11 +68,19 @@ class Scenario:
         self.lander = PrecisionLander(config, renderer.calibration, guess, reference=world.origin)
         self.steps: list[LandingStep] = []
         self.blind = False  # the camera sees nothing
+        self.gps_wander_m_s = np.zeros(3)  # the autopilot's position error grows at this rate
+
+    def nav_error(self) -> np.ndarray:
+        return self.gps_wander_m_s * self.vehicle.t
 
     def sample(self) -> VehicleSample:
         v = self.vehicle
         return VehicleSample(
-            v.t, v.pos.copy(), v.vel.copy(), v.R, range_reading(v.pos, v.R, self.truth[2])
+            v.t,
+            v.pos + self.nav_error(),
+            v.vel.copy(),
+            v.R,
+            range_reading(v.pos, v.R, self.truth[2]),
         )
 
     def detections(self) -> list[Detection]:
@@ -135,7 +150,9 @@ def test_keeps_the_last_estimate_when_the_marker_is_not_seen(
     sc.run(0.4, until_done=False)
     assert not sc.steps[-1].detected and sc.steps[-1].fix_ned_m is None
     assert np.array_equal(sc.steps[-1].estimate_ned_m, before)
-    assert np.linalg.norm(before[:2] - sc.truth[:2]) < 0.02
+    # The marker in the landing's frame (its odometry: the vehicle moved by its velocity).
+    truth = sc.lander.frame.to_landing(sc.vehicle.t, sc.truth)
+    assert np.linalg.norm(before[:2] - truth[:2]) < 0.02
 
 
 def test_lost_marker_holds_then_climbs_then_gives_up(
@@ -324,7 +341,9 @@ def test_a_frame_from_an_older_pose_is_geolocated_from_that_pose(
     renderer: CameraRenderer, world: World
 ) -> None:
     """A detector that lags: the fix comes from the pose the frame was taken in, the step from now."""
-    sc = Scenario(renderer, world, LandingConfig(filter=EstimateFilter.NONE), (3.0, -2.0, -8.0))
+    # The navigation frame: the vehicle is moved here by hand, not by its velocity.
+    config = LandingConfig(filter=EstimateFilter.NONE, frame=EstimateFrame.NAVIGATION)
+    sc = Scenario(renderer, world, config, (3.0, -2.0, -8.0))
     sc.run(1.0, until_done=False)
     taken, detections = sc.sample(), sc.detections()
     sc.vehicle.pos += np.array([0.5, 0.3, 0.0])  # 0.2 s later at 2.9 m/s
@@ -434,3 +453,39 @@ def test_wind_that_never_lets_it_settle_ends_in_a_landing_after_the_gate_timeout
     assert decisions == ["gate_timeout", "touchdown"]
     held = [s for s in sc.steps if s.velocity_ned_m_s[2] == 0.0 and s.height_m < 1.0]
     assert len(held) * DT == pytest.approx(3.0, abs=0.2)
+
+
+@pytest.mark.parametrize("filter_kind", [EstimateFilter.RELATIVE, EstimateFilter.NONE])
+def test_gps_wander_does_not_move_the_estimate_in_the_odometry_frame(
+    renderer: CameraRenderer, world: World, filter_kind: EstimateFilter
+) -> None:
+    """The autopilot's position drifts 4 cm/s (a standalone receiver's wander, fast): the camera's
+    marker stays put in the landing's frame, and a position landing goes where PX4's frame has it."""
+    wander = np.array([0.03, -0.025, 0.0])
+    odometry = Scenario(renderer, world, LandingConfig(filter=filter_kind), (2.0, 1.0, -10.0))
+    odometry.gps_wander_m_s = wander
+    last = odometry.run(180.0)
+    assert last.touchdown and np.hypot(*(odometry.vehicle.pos[:2] - odometry.truth[:2])) < 0.05
+    estimates = np.array(
+        [s.estimate_ned_m[:2] for s in odometry.steps if s.estimate_ned_m is not None]
+    )
+    seconds = len(estimates) * DT
+    assert seconds > 15.0 and np.linalg.norm(wander) * seconds > 0.6  # it drifted over half a metre
+    # The first estimate is in the autopilot's frame of the first sighting; it is kept there.
+    first_sighting = odometry.vehicle.t - seconds
+    anchored = odometry.truth[:2] + wander[:2] * first_sighting
+    assert np.max(np.hypot(*(estimates - anchored).T)) < 0.08  # the fixes from 10 m: a few cm
+    # L carried into the autopilot's frame now: the marker where PX4's drifted frame puts it.
+    target = LocalProjection.at(world.origin).to_ned(last.target_geo)
+    in_autopilot = odometry.truth[:2] + odometry.nav_error()[:2]
+    assert np.hypot(target.north_m - in_autopilot[0], target.east_m - in_autopilot[1]) < 0.05
+    geo = LocalProjection.at(world.origin).to_ned(last.estimate_geo)
+    assert np.hypot(geo.north_m - anchored[0], geo.east_m - anchored[1]) < 0.05
+
+    # In the autopilot's frame the same landing's estimate slides with the wander.
+    config = LandingConfig(filter=filter_kind, frame=EstimateFrame.NAVIGATION)
+    navigation = Scenario(renderer, world, config, (2.0, 1.0, -10.0))
+    navigation.gps_wander_m_s = wander
+    last = navigation.run(180.0)
+    assert last.touchdown and np.hypot(*(navigation.vehicle.pos[:2] - navigation.truth[:2])) < 0.05
+    assert np.hypot(*(last.estimate_ned_m[:2] - anchored)) > 0.5

@@ -55,7 +55,12 @@ def _run(
     heights: list[float], fixes: list[float], steps: list[float], estimates: list[float]
 ) -> landing_bench.RunResult:
     scn = landing_bench.Scenario.draw(0)
-    figures = dict(paper_rmse_m=0.1, paper_rmse_nav_free_m=0.1, true_rmse_m=0.1)
+    figures = dict(
+        paper_rmse_m=0.1,
+        paper_rmse_nav_free_m=0.1,
+        paper_rmse_autopilot_frame_m=0.1,
+        true_rmse_m=0.1,
+    )
     return landing_bench.RunResult(
         scn,
         True,

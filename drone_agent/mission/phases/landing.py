@@ -149,8 +149,8 @@ class _VisionPhase(Phase):
         if run.camera_error and not self._camera_warned:
             self._camera_warned = True
             await self.ctx.emit(EventKind.WARNING, f"camera failed: {run.camera_error}")
-        if step.estimate_geo is not None:
-            self.ctx.landing_target = step.estimate_geo
+        if step.target_geo is not None:  # L where the autopilot's frame puts it now
+            self.ctx.landing_target = step.target_geo
         if step.give_up:
             return step
         vn, ve, vd = (float(v) for v in step.velocity_ned_m_s)
