@@ -2,8 +2,10 @@
 
 Frames are rendered (held-out split) at heights over 1–15 m, a third of
 them without a pad, with blur, brightness and noise; they are rendered
-first, so only detection (resize, onnxruntime on one thread, NMS, centre
-refinement) and the geolocation of the best detection are timed.
+first, so only detection as the agent runs it (``Detector.sight``: resize,
+onnxruntime on one thread, NMS, the verifier, centre refinement, and the
+candidates of a frame without a detection) and the geolocation of the best
+detection are timed.
 OpenCV is limited to one thread too. Target: the SSD at ≥ 30 FPS, the camera's
 rate, so no frame is dropped.
 
@@ -48,12 +50,12 @@ def time_detector(
 ) -> list[float]:
     R = rotation_from_rpy(0.05, -0.03, 0.4)  # noqa: N806
     position = np.array([0.0, 0.0, -10.0])
-    detector.detect(images[0])  # warm-up (session and allocations)
+    detector.sight(images[0])  # warm-up (session and allocations)
     times = []
     with Progress(len(images), detector.name) as bar:
         for image in images:
             t = time.perf_counter()
-            detections = detector.detect(image)
+            detections = detector.sight(image).detections
             if detections:
                 try:
                     marker_ned(calibration, detections[0].center_px, position, R, 9.8)

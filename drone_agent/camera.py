@@ -14,7 +14,7 @@ import asyncio
 import contextlib
 import time
 from collections.abc import AsyncIterator, Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import structlog
 
@@ -32,6 +32,8 @@ class Look:
 
     frame: Frame
     detections: list[Detection]
+    #: Unconfirmed boxes when there is no detection (``Sighting``): the lander's, never drawn.
+    candidates: list[Detection] = field(default_factory=list)
 
 
 @dataclass(frozen=True, slots=True)
@@ -111,8 +113,8 @@ class Camera:
     # ----------------------------------------------------------------- detection
 
     async def detect(self, frame: Frame) -> Look:
-        detections = await asyncio.to_thread(self.detector.detect, frame.image)
-        look = Look(frame, detections)
+        sighting = await asyncio.to_thread(self.detector.sight, frame.image)
+        look = Look(frame, sighting.detections, sighting.candidates)
         self._last_look = look
         self._last_used = time.monotonic()
         return look

@@ -68,6 +68,7 @@ def vehicle_sample(st: VehicleState, reference: GeoPoint, t_s: float) -> Vehicle
 class _Detected:
     sample: VehicleSample
     detections: list[Any]
+    candidates: list[Any]
 
 
 class LandingRun:
@@ -138,7 +139,7 @@ class LandingRun:
                 if sample is None:
                     continue
                 self.frames += 1
-                self._pending = _Detected(sample, look.detections)
+                self._pending = _Detected(sample, look.detections, look.candidates)
                 self._measure_frame_period(sample.t_s)
         except SourceError as exc:
             self.camera_error = str(exc)
@@ -215,7 +216,9 @@ class LandingRun:
         if pending is None:
             step = self.lander.update(now, [])
         else:
-            step = self.lander.update(now, pending.detections, seen=pending.sample)
+            step = self.lander.update(
+                now, pending.detections, seen=pending.sample, candidates=pending.candidates
+            )
         if step.detected:
             self.frames_detected += 1
             if self.first_detection_height_m is None and step.height_m is not None:

@@ -125,6 +125,20 @@ class LandingConfig(BaseModel):
     )
     gated_descent_max_m_s: float = Field(1.0, gt=0.0, description="gated: fastest descent")
 
+    # -- unconfirmed sightings (the SSD's boxes its verifier rejects: Sighting.candidates)
+    candidate_min_score: float = Field(
+        0.3, ge=0.0, le=1.0, description="a candidate's least score to keep the marker tracked"
+    )
+    candidate_gate_m: float = Field(
+        0.5, gt=0.0, description="how near the estimate (+5 % of the height) it must put the pad"
+    )
+    candidate_track_s: float = Field(
+        15.0,
+        ge=0.0,
+        description="how long after the last detection candidates alone keep the marker tracked "
+        "(0: never); they never move the estimate",
+    )
+
     # -- estimate filter
     filter: EstimateFilter = EstimateFilter.RELATIVE
     frame: EstimateFrame = Field(

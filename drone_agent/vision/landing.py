@@ -34,6 +34,7 @@ used, and the descent goes on on the last estimate. Every decision is an event.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from enum import StrEnum
 from typing import Any
@@ -200,6 +201,8 @@ class PrecisionLander:
         self._search_t0 = 0.0
         self._last_estimate_event_t = -math.inf
         self._jumps = 0
+        self._candidate_seen_t = -math.inf  # the last candidate near the estimate
+        self._on_candidates = False  # candidates alone keep the marker tracked (event sent)
         self._last_t: float | None = None
         self._gate_held_s = 0.0  # time the gates held the height within final_gate_height_m
         self._gate_open = True
@@ -255,6 +258,26 @@ class PrecisionLander:
         self._jumps = 0
         return best[1]
 
+    def _candidate_near(
+        self, s: VehicleSample, candidates: Sequence[Detection], height: float
+    ) -> bool:
+        """Whether a candidate geolocates within ``candidate_gate_m`` (+5 % of the height) of L."""
+        c = self.config
+        estimate = self.filter.estimate_ned_m
+        if estimate is None:
+            return False
+        lens = lens_position_ned(self.calibration, s.position_ned_m, s.R_ned_body)
+        for d in candidates:
+            if d.score < c.candidate_min_score:
+                continue
+            try:
+                fix = lens + relative_position(self.calibration, d.center_px, s.R_ned_body, height)
+            except GeolocationError:
+                continue
+            if np.hypot(*(fix[:2] - estimate[:2])) <= c.candidate_gate_m + 0.05 * height:
+                return True
+        return False
+
     def _tracking(self) -> bool:
         return self.phase in (LandingPhase.DESCENDING, LandingPhase.TOUCHDOWN)
 
@@ -283,7 +306,11 @@ class PrecisionLander:
     # ----------------------------------------------------------------- the step
 
     def update(
-        self, s: VehicleSample, detections: list[Detection], seen: VehicleSample | None = None
+        self,
+        s: VehicleSample,
+        detections: list[Detection],
+        seen: VehicleSample | None = None,
+        candidates: Sequence[Detection] = (),
     ) -> LandingStep:
         """One control step with the vehicle ``s`` now and this step's detections.
 
@@ -292,6 +319,12 @@ class PrecisionLander:
         relative one carries the offset seen then to now by the velocity); the rest of the step
         runs on ``s``, since a step run on the old pose would steer from where the vehicle was.
         Both are samples in the autopilot's frame.
+
+        ``candidates``: the frame's unconfirmed boxes (``Sighting.candidates``). One that puts
+        the marker near the estimate, within ``candidate_track_s`` of the last detection, keeps
+        the marker tracked (the descent goes on, on the estimate held from above) but never
+        moves the estimate: the verifier fails some pads close up, and their boxes' centres
+        can be decimetres off.
         """
         c = self.config
         s = replace(s, position_ned_m=self.frame.track(s.t_s, s.position_ned_m, s.velocity_ned_m_s))
@@ -331,14 +364,33 @@ class PrecisionLander:
         # Below the blind height the pad overfills the fisheye: a partial H's centroid is off by
         # decimetres (Figure 7's spikes), so the descent finishes on the estimate held from above.
         fix = None
+        at = s if seen is None else seen
+        at_height = height if seen is None else self._height(at, target_down)
         if height > c.blind_height_m:
-            at = s if seen is None else seen
-            fix = self._fix(
-                at, detections, height if seen is None else self._height(at, target_down)
-            )
+            fix = self._fix(at, detections, at_height)
         accepted = fix is not None and self.filter.update(
             t, fix, height, None if seen is None else (seen.t_s, seen.position_ned_m)
         )
+        if (
+            not accepted
+            and height > c.blind_height_m
+            and self._last_seen_t is not None
+            and t - self._last_seen_t <= c.candidate_track_s
+            and self._candidate_near(at, candidates, at_height)
+        ):
+            self._candidate_seen_t = t
+            lost = self.phase in (LandingPhase.HOLDING, LandingPhase.REACQUIRING)
+            if lost or (not self._on_candidates and t - self._last_seen_t >= c.lost_hold_after_s):
+                self._on_candidates = True
+                self.phase = LandingPhase.DESCENDING
+                events.append(
+                    (
+                        EventKind.LANDING_DECISION,
+                        f"marker not confirmed for {t - self._last_seen_t:.1f} s but seen: "
+                        "descending on the estimate",
+                        {"decision": "track_unconfirmed", **self._body(estimate, height)},
+                    )
+                )
         if accepted:
             if self._last_seen_t is None:
                 events.append(
@@ -353,6 +405,7 @@ class PrecisionLander:
                     )
                 )
             self._last_seen_t = t
+            self._on_candidates = False
             self.phase = LandingPhase.DESCENDING
             self.frame.start_odometry()
         estimate = self.filter.estimate_ned_m
@@ -387,7 +440,7 @@ class PrecisionLander:
         # Algorithm 1: guide on L (this frame's fix folded in, or the last estimate).
         error = estimate[:2] - s.position_ned_m[:2]
         v_ne = horizontal_velocity(c, error, s.velocity_ned_m_s[:2], s.yaw_rad)
-        unseen = t - self._last_seen_t
+        unseen = t - max(self._last_seen_t, self._candidate_seen_t)
         if accepted or height <= c.blind_height_m or unseen < c.lost_hold_after_s:
             v_d = self._descent(s, error, height, dt, events)
             if (

@@ -59,7 +59,7 @@ from drone_agent.sim.wind import WindConfig, WindModel
 from drone_agent.sim.world import World
 from drone_agent.vision import detectors
 from drone_agent.vision.config import DescentProfile, EstimateFilter, LandingConfig
-from drone_agent.vision.detectors import DETECTOR_NAMES, Detection, Detector, make_detector
+from drone_agent.vision.detectors import DETECTOR_NAMES, Detector, Sighting, make_detector
 from drone_agent.vision.fisheye import CameraCalibration
 from drone_agent.vision.landing import LandingPhase, PrecisionLander, VehicleSample
 from drone_agent.vision.progress import Progress
@@ -186,7 +186,7 @@ def run_one(
     in_view = found = 0
     # per frame not yet detected: the pose it was taken in (the autopilot's), its detections, the
     # pad in view, the true position then
-    frames: deque[tuple[VehicleSample, list[Detection], bool, np.ndarray]] = deque()
+    frames: deque[tuple[VehicleSample, Sighting, bool, np.ndarray]] = deque()
     # height, this step's fix, the estimate L, the navigation error now and at the fix's frame
     # (the lander's frame - truth: the frame its estimates are in), L in the autopilot's frame
     log: list[tuple[float, np.ndarray | None, np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
@@ -209,10 +209,15 @@ def run_one(
             "destination", np.array(state.position_ned_m), R_true
         ).visible
         truth = np.array(state.position_ned_m)
-        frames.append((sample, detector.detect(frame), visible, truth))
+        frames.append((sample, detector.sight(frame), visible, truth))
         if len(frames) > latency_steps:
-            seen, detections, visible, seen_truth = frames.popleft()
-            step = lander.update(sample, detections, seen=None if seen is sample else seen)
+            seen, sighting, visible, seen_truth = frames.popleft()
+            step = lander.update(
+                sample,
+                sighting.detections,
+                seen=None if seen is sample else seen,
+                candidates=sighting.candidates,
+            )
         else:
             step = lander.update(sample, [])
             seen, visible, seen_truth = sample, False, truth

@@ -7,11 +7,15 @@ slides with the wander: it is what the paper's RMSE counts (0.48 m in the landin
 0.05 m of it the vision's), and a held estimate (unseen marker, blind last metre) slides under
 the vehicle.
 
-``EstimateFrame.ODOMETRY`` (the default): from the first sighting of the marker on, the
-vehicle's position in the landing's frame moves by the EKF's *velocity* (GPS Doppler and the
-IMU: it does not wander) times each control step, starting at the EKF position of that moment. Before it the two frames are the same, so dp_n (a point in the
-autopilot's frame) is where the vehicle goes to find the marker. ``EstimateFrame.NAVIGATION``
-keeps the EKF's frame throughout.
+``EstimateFrame.ODOMETRY`` (the default): from the first sighting of the marker on, once the
+vehicle is slow (``ANCHOR_SPEED_M_S``), its position in the landing's frame moves by the EKF's
+*velocity* (GPS Doppler and the IMU: it does not wander) times each control step, starting at
+the EKF position of that moment. A step's velocity stands for the whole step, so over any
+stretch the odometry is off by half a step times the change of velocity between its ends:
+nothing from slow to slow, but 6 cm at 20 Hz across the approach's deceleration from 2.5 m/s,
+which is why the frames part only when the vehicle is slow. Until then the two frames are the
+same, so dp_n (a point in the autopilot's frame) is where the vehicle goes to find the marker.
+``EstimateFrame.NAVIGATION`` keeps the EKF's frame throughout.
 
 The odometry frame is as good as the EKF's velocity: an EKF whose velocity follows its
 position's corrections drifts with them, never more than the EKF's frame itself. The offset
@@ -32,16 +36,19 @@ from drone_agent.vision.config import EstimateFrame
 class LandingFrame:
     #: Control steps of offsets kept: a few seconds at 20 Hz, longer than any detector lags.
     HISTORY = 100
+    #: Horizontal speed under which the odometry may start (the approach's is 2.5 m/s).
+    ANCHOR_SPEED_M_S = 0.5
 
     def __init__(self, kind: EstimateFrame) -> None:
         self.kind = kind
-        self._odometry = False  # integrating (after the first sighting, in the odometry frame)
+        self._started = False  # the marker was found: integrate once the vehicle is slow
+        self._odometry = False  # integrating
         self._last: tuple[float, np.ndarray] | None = None  # t, position in the landing frame
         self._offsets: deque[tuple[float, np.ndarray]] = deque(maxlen=self.HISTORY)
 
     def start_odometry(self) -> None:
-        """From the next step on, the vehicle moves by its velocity (the marker was found)."""
-        self._odometry = self.kind is EstimateFrame.ODOMETRY
+        """The marker was found: from the next slow step on, the vehicle moves by its velocity."""
+        self._started = self.kind is EstimateFrame.ODOMETRY
 
     def track(
         self, t_s: float, position_ned_m: np.ndarray, velocity_ned_m_s: np.ndarray
@@ -55,6 +62,9 @@ class LandingFrame:
             here = p0 + velocity * max(0.0, t_s - t0)
         else:
             here = position.copy()
+            self._odometry = self._started and bool(
+                np.hypot(*velocity[:2]) <= self.ANCHOR_SPEED_M_S
+            )
         self._last = (t_s, here)
         self._offsets.append((t_s, position - here))
         return here

@@ -106,7 +106,7 @@ class FakeVehicle(Vehicle):
             home=self.home,
             vel_ned_m_s=self.vel,
             attitude_rpy_rad=(0.0, 0.0, 0.0),
-            time_boot_s=self.clock(),
+            time_boot_s=self._last,  # the time of this state, as PX4 stamps its estimate
             heading_rad=0.0,
             battery_v=50.0,
             battery_pct=self.battery_pct,

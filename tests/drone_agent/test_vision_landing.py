@@ -311,7 +311,7 @@ def test_the_lander_runs_on_the_vehicles_clock(speed_factor: float) -> None:
     run = guide.begin(DESTINATION, state, lambda: wall[0])
     first = run.sample()
     assert first is not None and first.t_s == pytest.approx(100.0)  # the autopilot's time
-    run._pending = _Detected(first, projector.detect(np.zeros((1, 1, 3), np.uint8)))
+    run._pending = _Detected(first, projector.detect(np.zeros((1, 1, 3), np.uint8)), [])
     seen = run.step(first)
     assert seen.detected and seen.estimate_geo is not None
     assert horizontal_m(seen.estimate_geo, MARKER) < 0.1

@@ -15,7 +15,12 @@ from drone_agent.sim.world import World
 from drone_agent.vision.anchors import iou_matrix
 from drone_agent.vision.detectors import make_detector
 from drone_agent.vision.detectors.classical import H_TEMPLATE_OUTLINE, find_h
-from drone_agent.vision.detectors.ssd import DEFAULT_MODEL_PATH, SsdDetector
+from drone_agent.vision.detectors.ssd import (
+    CANDIDATE_SCORE,
+    DEFAULT_MODEL_PATH,
+    MAX_CANDIDATES,
+    SsdDetector,
+)
 from drone_agent.vision.fisheye import CameraCalibration, rotation_from_rpy
 
 from .conftest import marker_down
@@ -89,6 +94,34 @@ def test_ssd_sees_no_pad_on_open_ground(
     assert not noisy_renderer.project_marker("destination", pos, np.eye(3)).visible
     assert ssd.detect(noisy_renderer.render(pos, np.eye(3))) == []
     assert m.design == "h_square"
+
+
+def test_a_frame_with_detections_has_no_candidates(
+    ssd: SsdDetector, renderer: CameraRenderer, world: World
+) -> None:
+    image, _ = _view(renderer, world, *VIEWS[1])
+    sighting = ssd.sight(image)
+    assert sighting.detections == ssd.detect(image) != [] and sighting.candidates == []
+
+
+def test_a_pad_the_second_stage_does_not_confirm_is_a_candidate(
+    renderer: CameraRenderer, world: World
+) -> None:
+    """With a threshold nothing reaches, the network's box on the pad comes back as a candidate."""
+    strict = SsdDetector(threads=1, lens=CameraCalibration.load().model, score_threshold=0.99999)
+    image, proj = _view(renderer, world, *VIEWS[1])
+    sighting = strict.sight(image)
+    assert sighting.detections == [] and 1 <= len(sighting.candidates) <= MAX_CANDIDATES
+    best = sighting.candidates[0]
+    assert iou_matrix(np.array([best.box_px]), np.array([proj.bbox_px]))[0, 0] > 0.5
+    assert CANDIDATE_SCORE <= best.score < 1.0  # the network's own score, not the verifier's
+    assert math.dist(best.center_px, proj.center_px) < 3.0  # centred on the H's outline
+
+
+def test_the_classical_detector_has_no_candidates(renderer: CameraRenderer, world: World) -> None:
+    image, _ = _view(renderer, world, *VIEWS[1])
+    classical = make_detector("classical", lens=CameraCalibration.load().model)
+    assert classical.sight(image).candidates == []
 
 
 @pytest.mark.parametrize("view", VIEWS[:3])

@@ -8,6 +8,7 @@ profiles and the policies, not the network.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -69,6 +70,10 @@ class Scenario:
         self.steps: list[LandingStep] = []
         self.blind = False  # the camera sees nothing
         self.gps_wander_m_s = np.zeros(3)  # the autopilot's position error grows at this rate
+        # Below this height the detector's second stage stops confirming the pad: its box comes
+        # as a candidate, its centre this far off (a regression, not the H's outline).
+        self.unconfirmed_below_m: float | None = None
+        self.candidate_shift_px = 25.0
 
     def nav_error(self) -> np.ndarray:
         return self.gps_wander_m_s * self.vehicle.t
@@ -91,10 +96,20 @@ class Scenario:
         c = proj.center_px
         return [Detection(box_px=proj.bbox_px, center_px=(float(c[0]), float(c[1])), score=0.9)]
 
+    def sighting(self) -> tuple[list[Detection], list[Detection]]:
+        """The detections and candidates of the frame now."""
+        found = self.detections()
+        height = self.truth[2] - self.vehicle.pos[2]
+        if self.unconfirmed_below_m is None or height >= self.unconfirmed_below_m:
+            return found, []
+        shift = self.candidate_shift_px
+        return [], [replace(d, center_px=(d.center_px[0] + shift, d.center_px[1])) for d in found]
+
     def run(self, seconds: float, until_done: bool = True) -> LandingStep:
         step = None
         for _ in range(int(seconds / DT)):
-            step = self.lander.update(self.sample(), self.detections())
+            detections, candidates = self.sighting()
+            step = self.lander.update(self.sample(), detections, candidates=candidates)
             self.steps.append(step)
             if until_done and step.done:
                 break
@@ -489,3 +504,57 @@ def test_gps_wander_does_not_move_the_estimate_in_the_odometry_frame(
     last = navigation.run(180.0)
     assert last.touchdown and np.hypot(*(navigation.vehicle.pos[:2] - navigation.truth[:2])) < 0.05
     assert np.hypot(*(last.estimate_ned_m[:2] - anchored)) > 0.5
+
+
+def _decisions(sc: Scenario) -> list[str]:
+    return [e[2]["decision"] for e in sc.events(EventKind.LANDING_DECISION)]
+
+
+def test_a_pad_seen_but_not_confirmed_close_up_is_landed_on_by_the_estimate_from_above(
+    renderer: CameraRenderer, world: World
+) -> None:
+    """A verifier that rejects a bare H below 4 m: its boxes keep the marker tracked, never move L."""
+    sc = Scenario(renderer, world, LandingConfig(), (1.5, -1.0, -10.0))
+    sc.unconfirmed_below_m = 4.0
+    last = sc.run(120.0)
+    assert last.touchdown and not last.give_up
+    assert np.hypot(*(sc.vehicle.pos[:2] - sc.truth[:2])) < 0.05
+    assert not sc.events(EventKind.MARKER_LOST)
+    assert _decisions(sc) == ["track_unconfirmed", "touchdown"]
+    # L did not move after the last confirmed fix, though the candidates' centres are 25 px off.
+    confirmed = [i for i, st in enumerate(sc.steps) if st.detected]
+    held = np.array([st.estimate_ned_m[:2] for st in sc.steps[confirmed[-1] :]])
+    assert np.max(np.hypot(*(held - held[0]).T)) < 1e-6
+    assert all(not st.detected for st in sc.steps[confirmed[-1] + 1 :])
+
+
+def test_without_candidates_the_same_pad_is_lost_and_climbed_for(
+    renderer: CameraRenderer, world: World
+) -> None:
+    sc = Scenario(renderer, world, LandingConfig(candidate_track_s=0.0), (1.5, -1.0, -10.0))
+    sc.unconfirmed_below_m = 4.0
+    sc.run(20.0, until_done=False)
+    assert sc.events(EventKind.MARKER_LOST)
+    assert "climb" in _decisions(sc) and "track_unconfirmed" not in _decisions(sc)
+
+
+def test_a_candidate_away_from_the_estimate_does_not_keep_the_marker(
+    renderer: CameraRenderer, world: World
+) -> None:
+    sc = Scenario(renderer, world, LandingConfig(), (1.5, -1.0, -10.0))
+    sc.unconfirmed_below_m = 4.0
+    sc.candidate_shift_px = 400.0  # a look-alike metres from the pad
+    sc.run(20.0, until_done=False)
+    assert sc.events(EventKind.MARKER_LOST) and "track_unconfirmed" not in _decisions(sc)
+
+
+def test_candidates_alone_keep_the_marker_only_for_a_while(
+    renderer: CameraRenderer, world: World
+) -> None:
+    config = LandingConfig(candidate_track_s=2.0, profile=DescentProfile.GATED)
+    sc = Scenario(renderer, world, config, (1.5, -1.0, -10.0))
+    sc.unconfirmed_below_m = 9.0  # confirmed only in the first metre of the descent
+    sc.run(30.0, until_done=False)
+    decisions = _decisions(sc)
+    assert "track_unconfirmed" in decisions and sc.events(EventKind.MARKER_LOST)
+    assert decisions.index("track_unconfirmed") < decisions.index("hold")

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from drone_agent.vision.detectors.base import Detection, Detector
+from drone_agent.vision.detectors.base import Detection, Detector, Sighting
 
 DETECTOR_NAMES = ("ssd", "classical")
 
@@ -48,6 +48,7 @@ __all__ = [
     "DETECTOR_NAMES",
     "Detection",
     "Detector",
+    "Sighting",
     "add_ssd_model_options",
     "make_detector",
     "ssd_model_options",

@@ -5,12 +5,18 @@ and returns the H pads it sees, best first. Pixels are (col, row), 0-based
 centres, in the frame given. ``center_px`` is the pad's centre (where the
 H's crossbar centre is), which under a fisheye is not the centre of its box:
 use it for geolocation.
+
+``sight`` also returns a frame's *candidates* when it has no detection: boxes
+the detector's first stage proposes and its later stages do not confirm. A
+candidate is never a detection on its own; the lander takes one only where it
+already tracks the marker (``PrecisionLander``: a pad seen from above that the
+second stage stops confirming close up).
 """
 
 from __future__ import annotations
 
 import abc
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -22,6 +28,14 @@ class Detection:
     score: float  # 0..1
 
 
+@dataclass(frozen=True, slots=True)
+class Sighting:
+    """One frame's detections, best first, and its candidates (none when it has detections)."""
+
+    detections: list[Detection]
+    candidates: list[Detection] = field(default_factory=list)
+
+
 class Detector(abc.ABC):
     #: The config name that selects this detector (``make_detector``).
     name: str
@@ -29,6 +43,10 @@ class Detector(abc.ABC):
     @abc.abstractmethod
     def detect(self, image_bgr: np.ndarray) -> list[Detection]:
         """H pads in the frame, best score first."""
+
+    def sight(self, image_bgr: np.ndarray) -> Sighting:
+        """The detections and, when there are none, the candidates (this kind proposes none)."""
+        return Sighting(self.detect(image_bgr))
 
 
 def check_frame(image_bgr: np.ndarray) -> None:

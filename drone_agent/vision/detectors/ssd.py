@@ -11,6 +11,11 @@ scale where the H is ~100 px) and takes the H's area centroid when it is
 there, far more precise than a regression on a 300-pixel view; a box whose
 crop shows no H outline keeps ``no_h_shape_factor`` of its probability (the
 look-alikes, ladders and crossed circles, are what the verifier lets by).
+A frame with no detection has *candidates* (``sight``): the network's best
+boxes from ``CANDIDATE_SCORE`` that the verifier did not confirm (it rejects
+some designs close up: a bare H with a border at 2–5 m, seen and tracked from
+higher up), centred on the H where its outline shows, else where the network
+puts the centre.
 ``verifier_path=None`` scores with the network alone. Model files carry
 their ``.json`` metadata (anchors, input, crops); see ``drone_agent/vision/MODEL.md``.
 """
@@ -27,7 +32,7 @@ import numpy as np
 import onnxruntime as ort
 
 from drone_agent.vision.anchors import AnchorSpec, decode, iou_matrix, make_anchors
-from drone_agent.vision.detectors.base import Detection, Detector, check_frame
+from drone_agent.vision.detectors.base import Detection, Detector, Sighting, check_frame
 from drone_agent.vision.detectors.classical import find_h, undistorted_centroid
 from drone_agent.vision.fisheye import FisheyeModel
 from drone_agent.vision.verifier import DEFAULT_VERIFIER_PATH, PadVerifier
@@ -40,6 +45,10 @@ DEFAULT_MODEL_PATH = Path(__file__).resolve().parent.parent / "models" / "ssd_hp
 SCORE_THRESHOLD = 0.89
 NO_H_SHAPE_FACTOR = 0.9
 PRE_NMS_TOP = 200  # anchors that go into non-maximum suppression, best first
+# A candidate's least network score: a pad's box scores 0.4-0.9 where the verifier fails it,
+# the background's best 0.1-0.25 (landing bench, bare H with a border at 1.5-5.5 m).
+CANDIDATE_SCORE = 0.3
+MAX_CANDIDATES = 2
 
 
 class SsdDetector(Detector):
@@ -132,10 +141,21 @@ class SsdDetector(Detector):
         """The proposals the verifier scores at least ``score_threshold``, each with whether its
         crop shows the H's outline; scores before the outline's penalty (``detect`` applies it).
         """
+        return self._verify(image_bgr, *self._propose(image_bgr))
+
+    def _propose(self, image_bgr: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         check_frame(image_bgr)
-        h, w = image_bgr.shape[:2]
         top = self.verify_top if self.verifier is not None else self.max_detections
-        boxes_px, centers_px, scores = self.proposals(image_bgr, self.proposal_threshold, top)
+        return self.proposals(image_bgr, self.proposal_threshold, top)
+
+    def _verify(
+        self,
+        image_bgr: np.ndarray,
+        boxes_px: np.ndarray,
+        centers_px: np.ndarray,
+        scores: np.ndarray,
+    ) -> list[tuple[Detection, bool]]:
+        h, w = image_bgr.shape[:2]
         if self.verifier is not None and len(scores):
             scores, verified = self.verifier.score(image_bgr, boxes_px)
             # A loose proposal's centre moves with its corrected box; the SSD's own offset of the
@@ -146,20 +166,46 @@ class SsdDetector(Detector):
             )
             boxes_px = verified
         gray = cv2.cvtColor(image_bgr, cv2.COLOR_BGR2GRAY) if self.refine else None
-        out = []
-        for k in np.flatnonzero(scores >= self.score_threshold):
-            x0, y0, x1, y1 = (float(v) for v in boxes_px[k])
-            box = (max(0.0, x0), max(0.0, y0), min(w - 1.0, x1), min(h - 1.0, y1))
-            center = (float(centers_px[k][0]), float(centers_px[k][1]))
-            refined = refine_center(gray, box, center, self.lens) if gray is not None else None
-            if refined is not None:
-                center = refined
-            detection = Detection(box_px=box, center_px=center, score=float(scores[k]))
-            out.append((detection, refined is not None))
-        return out
+        keep = np.flatnonzero(scores >= self.score_threshold)
+        return [
+            self._refined(gray, boxes_px[k], centers_px[k], float(scores[k]), w, h) for k in keep
+        ]
+
+    def _refined(
+        self,
+        gray: np.ndarray | None,
+        box_px: np.ndarray,
+        center_px: np.ndarray,
+        score: float,
+        w: int,
+        h: int,
+    ) -> tuple[Detection, bool]:
+        """The box clipped to the frame and its centre refined to the H's, and whether it was."""
+        x0, y0, x1, y1 = (float(v) for v in box_px)
+        box = (max(0.0, x0), max(0.0, y0), min(w - 1.0, x1), min(h - 1.0, y1))
+        center = (float(center_px[0]), float(center_px[1]))
+        refined = refine_center(gray, box, center, self.lens) if gray is not None else None
+        if refined is not None:
+            center = refined
+        return Detection(box_px=box, center_px=center, score=score), refined is not None
 
     def detect(self, image_bgr: np.ndarray) -> list[Detection]:
         return self.operate(self.verified(image_bgr), self.no_h_shape_factor, self.score_threshold)
+
+    def sight(self, image_bgr: np.ndarray) -> Sighting:
+        """The detections; with none, the network's best boxes as candidates (its own scores)."""
+        boxes_px, centers_px, scores = self._propose(image_bgr)
+        verified = self._verify(image_bgr, boxes_px, centers_px, scores)
+        detections = self.operate(verified, self.no_h_shape_factor, self.score_threshold)
+        if detections:
+            return Sighting(detections)
+        h, w = image_bgr.shape[:2]
+        gray = cv2.cvtColor(image_bgr, cv2.COLOR_BGR2GRAY) if self.refine else None
+        best = np.flatnonzero(scores >= CANDIDATE_SCORE)[:MAX_CANDIDATES]  # NMS order: best first
+        candidates = [
+            self._refined(gray, boxes_px[k], centers_px[k], float(scores[k]), w, h)[0] for k in best
+        ]
+        return Sighting(detections, candidates)
 
     def operate(
         self, verified: list[tuple[Detection, bool]], no_h_shape_factor: float, threshold: float
