@@ -115,7 +115,7 @@ def test_a_pad_the_second_stage_does_not_confirm_is_a_candidate(
     best = sighting.candidates[0]
     assert iou_matrix(np.array([best.box_px]), np.array([proj.bbox_px]))[0, 0] > 0.5
     assert CANDIDATE_SCORE <= best.score < 1.0  # the network's own score, not the verifier's
-    assert math.dist(best.center_px, proj.center_px) < 3.0  # centred on the H's outline
+    assert math.dist(best.center_px, proj.center_px) < 15.0  # the network's own centre
 
 
 def test_the_classical_detector_has_no_candidates(renderer: CameraRenderer, world: World) -> None:

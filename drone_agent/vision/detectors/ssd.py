@@ -14,8 +14,9 @@ look-alikes, ladders and crossed circles, are what the verifier lets by).
 A frame with no detection has *candidates* (``sight``): the network's best
 boxes from ``CANDIDATE_SCORE`` that the verifier did not confirm (it rejects
 some designs close up: a bare H with a border at 2–5 m, seen and tracked from
-higher up), centred on the H where its outline shows, else where the network
-puts the centre.
+higher up), centred where the network puts the centre: the lander only asks
+whether one is near its estimate, and the H fit would cost a frame without a
+detection a fifth more time.
 ``verifier_path=None`` scores with the network alone. Model files carry
 their ``.json`` metadata (anchors, input, crops); see ``drone_agent/vision/MODEL.md``.
 """
@@ -200,10 +201,9 @@ class SsdDetector(Detector):
         if detections:
             return Sighting(detections)
         h, w = image_bgr.shape[:2]
-        gray = cv2.cvtColor(image_bgr, cv2.COLOR_BGR2GRAY) if self.refine else None
         best = np.flatnonzero(scores >= CANDIDATE_SCORE)[:MAX_CANDIDATES]  # NMS order: best first
         candidates = [
-            self._refined(gray, boxes_px[k], centers_px[k], float(scores[k]), w, h)[0] for k in best
+            self._refined(None, boxes_px[k], centers_px[k], float(scores[k]), w, h)[0] for k in best
         ]
         return Sighting(detections, candidates)
 
