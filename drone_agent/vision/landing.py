@@ -4,7 +4,8 @@ For the agent's precision-landing phase, every control step (``LandingConfig.
 setpoint_rate_hz``, stream the result through MAVSDK offboard)::
 
     lander = PrecisionLander(config, calibration, target_guess_ned_m=np.zeros(3), reference=dp_n)
-    step = lander.update(sample, detector.detect(frame))
+    sighting = detector.sight(frame)
+    step = lander.update(sample, sighting.detections, candidates=sighting.candidates)
     vehicle.set_velocity_ned(*step.velocity_ned_m_s, yaw_rad=step.yaw_rad)
     for kind, message, body in step.events: emit(kind, message, **body)
     if step.give_up: position landing on step.target_geo or dp_n
@@ -28,7 +29,9 @@ dp_n (position landing, or an expanding-square search first), and the lost
 policy during the descent (stop descending and hold on the last estimate,
 climb to reacquire, finally give up to a position landing); below
 ``blind_height_m`` the pad overfills the fisheye, fixes are biased and not
-used, and the descent goes on on the last estimate. Every decision is an event.
+used, and the descent goes on on the last estimate; a frame's candidates (boxes the
+detector did not confirm) near the estimate keep the marker tracked without moving it.
+Every decision is an event.
 """
 
 from __future__ import annotations
