@@ -109,7 +109,11 @@ class RenderedFrames(
     torch.utils.data.Dataset[tuple[torch.Tensor, torch.Tensor, torch.Tensor, int]]
 ):
     def __init__(
-        self, data: dict[str, np.ndarray], anchors: np.ndarray, seed: int, min_positives: int
+        self,
+        data: dict[str, np.ndarray],
+        anchors: np.ndarray,
+        seed: int,
+        min_positives: int,
     ) -> None:
         self.d = data
         self.anchors = anchors
@@ -203,7 +207,7 @@ def load_onnx_weights(model: SSDLite, path: str) -> None:
     """Start from an exported model: its convolutions carry the batch norms folded in.
 
     Convolutions are matched in execution order; each batch norm becomes the
-    identity plus the folded bias and stays frozen (eval mode) while training.
+    identity plus the folded bias (``fold_frozen_norms`` then moves it into the convolution).
     """
     import onnx
     from onnx import numpy_helper
@@ -247,6 +251,48 @@ def load_onnx_weights(model: SSDLite, path: str) -> None:
                 bn.running_var.fill_(1.0 - bn.eps)
 
 
+FoldedNorm = tuple[torch.nn.Sequential, int]
+
+
+def fold_frozen_norms(model: SSDLite) -> list[FoldedNorm]:
+    """Give each convolution its batch norm's bias and take the norm out of the graph.
+
+    After ``load_onnx_weights`` a norm is the identity plus a bias, frozen; even so it cost a
+    memory pass forward and backward, a quarter of a training step on a CPU. Returns where the
+    norms were, for ``restore_norms``.
+    """
+    folded: list[FoldedNorm] = []
+    for seq in model.modules():
+        if not isinstance(seq, torch.nn.Sequential):
+            continue
+        for i in range(len(seq) - 1):
+            conv, bn = seq[i], seq[i + 1]
+            if isinstance(conv, torch.nn.Conv2d) and isinstance(bn, torch.nn.BatchNorm2d):
+                scale = bn.weight / torch.sqrt(bn.running_var + bn.eps)
+                with torch.no_grad():
+                    conv.weight.mul_(scale.view(-1, 1, 1, 1))
+                    bias = bn.bias - bn.running_mean * scale
+                conv.bias = torch.nn.Parameter(bias.detach().clone())
+                seq[i + 1] = torch.nn.Identity()
+                folded.append((seq, i))
+    return folded
+
+
+def restore_norms(folded: list[FoldedNorm]) -> None:
+    """Put the folded norms back as the identity plus the convolution's bias: the checkpoint
+    and the export keep the architecture's layout (``--init`` of a ``.pt`` loads it)."""
+    for seq, i in folded:
+        conv = seq[i]
+        assert isinstance(conv, torch.nn.Conv2d) and conv.bias is not None
+        bn = torch.nn.BatchNorm2d(conv.out_channels).to(conv.weight.device)
+        with torch.no_grad():
+            bn.bias.copy_(conv.bias)
+            bn.running_var.fill_(1.0 - bn.eps)
+        bn.eval()
+        conv.bias = None
+        seq[i + 1] = bn
+
+
 def train(args: argparse.Namespace) -> dict[str, object]:
     torch.manual_seed(args.seed)
     torch.set_num_threads(args.threads)
@@ -264,6 +310,7 @@ def train(args: argparse.Namespace) -> dict[str, object]:
         load_onnx_weights(model, args.init)
     elif args.init:  # or from a checkpoint of an earlier run
         model.load_state_dict(torch.load(args.init, map_location="cpu"))
+    folded = fold_frozen_norms(model) if frozen_norms else []
     model = model.to(memory_format=torch.channels_last)
     opt = torch.optim.AdamW(model.parameters(), lr=args.lr, weight_decay=args.weight_decay)
     steps_per_epoch = math.ceil(len(ds) / args.batch)
@@ -312,10 +359,6 @@ def train(args: argparse.Namespace) -> dict[str, object]:
                     generator=torch.Generator().manual_seed(args.seed * 1000 + epoch),
                 )
             model.train()
-            if frozen_norms:
-                for m in model.modules():
-                    if isinstance(m, torch.nn.BatchNorm2d):
-                        m.eval()
             for x, labels, targets, index in loader:
                 for g in opt.param_groups:
                     g["lr"] = lr_at(step)
@@ -344,6 +387,7 @@ def train(args: argparse.Namespace) -> dict[str, object]:
                 if progress(step) >= 1.0:
                     break
     train_s = time.monotonic() - t1
+    restore_norms(folded)
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     model = model.to(memory_format=torch.contiguous_format).eval()

@@ -145,3 +145,35 @@ def test_bad_training_options_are_refused_before_anything_is_rendered(
     assert exc.value.code == 2
     assert "error:" in capsys.readouterr().err
     assert not (tmp_path / "cache").exists()
+
+
+def test_a_continued_run_trains_with_its_norms_folded_and_saves_them_back() -> None:
+    import torch
+
+    from drone_agent.vision.anchors import AnchorSpec
+    from drone_agent.vision.ssd_net import SSDLite
+    from drone_agent.vision.train import fold_frozen_norms, restore_norms
+
+    torch.manual_seed(0)
+    model = SSDLite(width=0.5, spec=AnchorSpec.for_input(160))
+    for m in model.modules():  # norms as an exported model leaves them: any scale and shift
+        if isinstance(m, torch.nn.BatchNorm2d):
+            with torch.no_grad():
+                m.weight.uniform_(0.5, 1.5)
+                m.bias.uniform_(-0.2, 0.2)
+                m.running_mean.uniform_(-0.1, 0.1)
+                m.running_var.uniform_(0.5, 2.0)
+    model.eval()
+    x = torch.rand(2, 3, 160, 160)
+    keys = set(model.state_dict())
+    with torch.no_grad():
+        before = model(x)
+        folded = fold_frozen_norms(model)
+        assert not any(isinstance(m, torch.nn.BatchNorm2d) for m in model.modules())
+        during = model(x)
+        restore_norms(folded)
+        after = model(x)
+    assert len(folded) > 50
+    for b, d, a in zip(before, during, after, strict=True):
+        assert torch.allclose(b, d, atol=1e-4) and torch.allclose(b, a, atol=1e-4)
+    assert set(model.state_dict()) == keys  # a checkpoint loads into a fresh SSDLite
