@@ -109,11 +109,7 @@ class RenderedFrames(
     torch.utils.data.Dataset[tuple[torch.Tensor, torch.Tensor, torch.Tensor, int]]
 ):
     def __init__(
-        self,
-        data: dict[str, np.ndarray],
-        anchors: np.ndarray,
-        seed: int,
-        min_positives: int,
+        self, data: dict[str, np.ndarray], anchors: np.ndarray, seed: int, min_positives: int
     ) -> None:
         self.d = data
         self.anchors = anchors
