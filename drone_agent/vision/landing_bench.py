@@ -7,9 +7,10 @@ Each run: the simulator's multicopter (PX4's position controller, tilt, wind
 0–10 m/s with gusts) climbs to 10 m above the roof 0–8 m off the marker; then
 every control step the camera renders the true pose through a slightly wrong
 "true" lens (the agent keeps the nominal calibration), with varied blur,
-brightness and noise and the stream's JPEG compression; the detector finds the
-pad, the lander (EKF-like position and attitude with GPS drift, the range
-finder) steers; no MAVLink. Faster than real time. A frame's detections reach
+brightness and noise and the stream's JPEG compression, on one of six pad
+designs (a bare H painted light or dark, whichever contrasts with its roof:
+``contrasting_paint``); the detector finds the pad, the lander (EKF-like
+position and attitude with GPS drift, the range finder) steers; no MAVLink. Faster than real time. A frame's detections reach
 the lander ``--latency-steps`` control steps after it was taken (default one,
 50 ms: the agent's detector works in its own thread and the newest step takes
 its result), with the pose it was taken in, as in the agent.
@@ -48,10 +49,12 @@ from collections import deque
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import cv2
 import numpy as np
 
 from drone_agent.config import FlightSettings
-from drone_agent.sim.camera import CameraEffects, CameraRenderer, perturbed_calibration
+from drone_agent.sim.camera import CameraEffects, CameraRenderer, Scene, perturbed_calibration
+from drone_agent.sim.camera.designs import MarkerDesign
 from drone_agent.sim.physics import AirframeConfig, ControlLimits, Multicopter, Setpoint
 from drone_agent.sim.rotation import quat_to_mat
 from drone_agent.sim.sensors import GNSS_RECEIVERS, Estimator, Gps, NoiseConfig, RangeFinder
@@ -112,6 +115,7 @@ class Scenario:
 @dataclass
 class RunResult:
     scenario: Scenario
+    design: str  # the pad's design as painted (contrasting_paint)
     landed: bool
     gave_up: bool
     touchdown_error_m: float
@@ -127,6 +131,36 @@ class RunResult:
     fix_errors: list[float] = field(default_factory=list)
     estimate_heights: list[float] = field(default_factory=list)  # every step of the descent
     estimate_errors: list[float] = field(default_factory=list)  # L against the true marker
+
+
+def contrasting_paint(design: str, scene: Scene, world: World) -> str:
+    """The design as an operator paints it on this roof: a bare H is paint on the surface, and
+    nobody paints it the surface's colour, so it takes the polarity (light or dark H) further
+    from the surface's mean luminance under it. Pads with a background of their own are as named.
+
+    A light H on a membrane roof (its luminance 208 against the paint's 235) is invisible once
+    the exposure clips, to any detector; the render's dark fringe at a decal's edge was all that
+    showed of it (seed 3's runs 27, 31 and 49 landed by position).
+    """
+    named = MarkerDesign.named(design)
+    if named.shape != "none":
+        return design
+    m = world.markers[0]
+    surface = scene.ground_levels[-1]
+    for b, roof in zip(world.buildings, scene.buildings, strict=True):
+        if b.contains(m.north_m, m.east_m):
+            surface = roof.roof_levels[-1]
+    luminance = float(cv2.cvtColor(surface, cv2.COLOR_BGR2GRAY).mean())
+    h, other = float(np.mean(named.h_color)), float(np.mean(named.pad_color))
+    if abs(luminance - h) >= abs(luminance - other):
+        return design
+    parts = design.split("_")
+    flipped = (
+        [p for p in parts if p != "inverse"]
+        if "inverse" in parts
+        else [*parts[:2], "inverse", *parts[2:]]
+    )
+    return "_".join(flipped)
 
 
 def _rmse(values: np.ndarray) -> float:
@@ -146,11 +180,16 @@ def run_one(
     latency_steps: int = 1,
 ) -> RunResult:
     m = world.marker("destination")
-    m = dataclasses.replace(m, design=scn.design)
-    world = dataclasses.replace(world, markers=(m,))
+    world = dataclasses.replace(world, markers=(dataclasses.replace(m, design=scn.design),))
+    scene = Scene.from_world(world, scn.seed)
+    design = contrasting_paint(scn.design, scene, world)
+    if design != scn.design:
+        world = dataclasses.replace(world, markers=(dataclasses.replace(m, design=design),))
+        scene = Scene.from_world(world, scn.seed)
+    m = world.markers[0]
     marker = np.array([m.north_m, m.east_m, world.ground_alt_amsl - m.alt_amsl])
     true_cal = perturbed_calibration(calibration, np.random.default_rng([scn.seed, 1]))
-    renderer = CameraRenderer(true_cal, world, effects=scn.effects, seed=scn.seed)
+    renderer = CameraRenderer(true_cal, scene, effects=scn.effects, seed=scn.seed)
     rng = random.Random(scn.seed)
     noise = noise or NoiseConfig()
     gps, lidar = Gps(noise, world, rng), RangeFinder(noise, world, rng)
@@ -282,6 +321,7 @@ def run_one(
     estimate_errors = (es - marker[:2] - nav)[descent]
     return RunResult(
         scenario=scn,
+        design=design,
         landed=landed,
         gave_up=gave_up,
         touchdown_error_m=float(np.hypot(*err)),
@@ -450,7 +490,7 @@ def bench(
             results.append(r)
             state = "yes" if r.landed else ("gave up" if r.gave_up else "no")
             print(
-                f"\r{i:>4} {math.hypot(*scn.offset_ne_m):>8.2f} {scn.wind.speed_m_s:>8.1f} {scn.design:>24} {state:>6} "
+                f"\r{i:>4} {math.hypot(*scn.offset_ne_m):>8.2f} {scn.wind.speed_m_s:>8.1f} {r.design:>24} {state:>6} "
                 f"{r.touchdown_error_m:>8.3f} {r.detection_rate:>8.3f} {r.paper_rmse_m:>10.3f} {r.true_rmse_m:>9.3f} {r.time_to_land_s:>7.1f}",
                 flush=True,
             )

@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 
+import cv2
 import numpy as np
 import pytest
 
+from drone_agent.sim.camera import Scene
 from drone_agent.sim.world import World
 from drone_agent.vision import landing_bench
 from drone_agent.vision.config import LandingConfig
@@ -139,3 +142,32 @@ def test_a_run_that_never_finds_the_marker_ends_in_a_position_landing_on_dp_n() 
     # the run started off the marker.
     assert r.touchdown_error_m < 1.0
     assert r.time_to_land_s > 3.0 + 10.0 / landing_bench.PX4_LAND_SPEED_M_S * 0.9
+
+
+def _world_with_pad(design: str, seed: int) -> tuple[World, Scene]:
+    world = World.load()
+    pad = dataclasses.replace(world.marker("destination"), design=design)
+    world = dataclasses.replace(world, markers=(pad,))
+    return world, Scene.from_world(world, seed)
+
+
+def _roof_luminance(scene: Scene) -> float:
+    return float(cv2.cvtColor(scene.buildings[0].roof_levels[-1], cv2.COLOR_BGR2GRAY).mean())
+
+
+def test_a_bare_h_is_painted_to_contrast_with_its_roof_and_a_pad_keeps_its_design() -> None:
+    # Scenario seeds whose roof is light (a membrane, 246) and dark (tar, 43): seed 3's runs 49, 40.
+    light_world, light = _world_with_pad("h_bare_border", 300049)
+    dark_world, dark = _world_with_pad("h_bare_border", 300040)
+    assert _roof_luminance(light) > 200 and _roof_luminance(dark) < 60
+    assert landing_bench.contrasting_paint("h_bare_border", light, light_world) == (
+        "h_bare_inverse_border"
+    )
+    assert landing_bench.contrasting_paint("h_bare_border", dark, dark_world) == "h_bare_border"
+    assert (
+        landing_bench.contrasting_paint("h_bare_inverse_border", dark, dark_world)
+        == "h_bare_border"
+    )
+    # A pad with its own background shows on any roof: as named.
+    square_world, square = _world_with_pad("h_square", 300049)
+    assert landing_bench.contrasting_paint("h_square", square, square_world) == "h_square"
