@@ -227,3 +227,22 @@ def test_ground_decal_is_drawn_on_a_sloped_view(calibration: CameraCalibration) 
     assert scene.marker_names == ("pad",)
     with pytest.raises(KeyError):
         r.project_marker("nope", pos, R)
+
+
+@pytest.mark.parametrize("height_m", [2.0, 6.0, 14.0])  # the full texture and two mip levels
+def test_paint_of_the_surfaces_own_colour_leaves_no_edge(
+    calibration: CameraCalibration, height_m: float
+) -> None:
+    # A bare H with a ring, painted the ground's grey: its edges are where the texture's alpha
+    # is partial, and a composite of unpremultiplied colour darkened them into a visible outline.
+    grey = (150, 150, 150)
+    design = MarkerDesign(shape="none", border=True, h_color=grey)
+    decal = Decal(
+        "pad", 0.0, 0.0, 0.0, 0.0, 1.2, tuple(texture_pyramid(marker_texture(design, 512), 8))
+    )
+    scene = Scene(ground_levels=(_solid(grey, (128, 128)),), ground_texel_m=0.05, decals=(decal,))
+    r = CameraRenderer(calibration, scene, effects=CameraEffects.none())
+    pos = np.array([0.0, 0.0, -height_m])
+    x0, y0, x1, y1 = np.round(r.project_marker("pad", pos, np.eye(3)).bbox_px).astype(int)
+    around_pad = r.render(pos, np.eye(3))[y0 - 3 : y1 + 4, x0 - 3 : x1 + 4]
+    assert np.abs(around_pad.astype(int) - 150).max() <= 2

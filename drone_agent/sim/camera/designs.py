@@ -5,6 +5,8 @@ Every design is drawn into a square BGRA texture whose side is the pad's side
 its *back* axis, so row 0 is the edge the pad's heading points to (the way the
 H's uprights run). Alpha is 255 where paint is, 0 where the surface beneath
 shows through (a bare H or a painted circle leaves the roof visible around it).
+The colour is premultiplied by alpha (drawn on black, then averaged), and so
+are its mip levels: the renderer adds it over the surface's (1 - alpha).
 
 World files name a design with a string: ``h_bare``, ``h_square``, ``h_circle``
 or ``h_polygon`` (an octagon), optionally followed by ``_inverse`` (a dark H

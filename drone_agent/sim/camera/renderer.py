@@ -422,6 +422,11 @@ class CameraRenderer:
         a = cv2.min(a, cv2.compare(w, 0.0, cv2.CMP_GT))  # rays that never reach the pad's plane
         if not cv2.countNonZero(a):
             return
-        weight = a.astype(np.float32) * np.float32(1.0 / 255.0)
+        # The textures are premultiplied (drawn on black, then averaged with their alpha): the
+        # colour goes on as it is, over the surface's (1 - alpha), or a pad's edge gets a dark fringe.
+        cover = cv2.merge([a, a, a]).astype(np.float32) * np.float32(1.0 / 255.0)
         roi = image[y0:y1, x0:x1]
-        roi[:] = cv2.blendLinear(cv2.merge([b, g, r]), roi, weight, 1.0 - weight)
+        under = cv2.multiply(roi.astype(np.float32), 1.0 - cover)
+        roi[:] = (
+            cv2.add(cv2.merge([b, g, r]).astype(np.float32), under).clip(0, 255).astype(np.uint8)
+        )
