@@ -66,6 +66,7 @@ def _run(
     )
     return landing_bench.RunResult(
         scn,
+        scn.design,
         True,
         False,
         0.1,
