@@ -68,9 +68,9 @@ class LandingConfig(BaseModel):
 
     # -- guidance v = R(psi) (Kp e + Kd de/dt), gains per body axis (forward, right)
     kp: tuple[Gain, Gain] = Field(
-        (1.5, 1.5),
+        (2.0, 2.0),
         description="proportional gains, 1/s (the landing bench's gusts: 1.2 beat 0.8, 1.5 beat "
-        "1.2)",
+        "1.2, 2.0 beat 1.5)",
     )
     kd: tuple[Gain, Gain] = Field(
         (0.15, 0.15), description="derivative gains (on the relative velocity), dimensionless"

@@ -461,7 +461,8 @@ def test_wind_that_never_lets_it_settle_ends_in_a_landing_after_the_gate_timeout
     renderer: CameraRenderer, world: World
 ) -> None:
     sc = Scenario(renderer, world, LandingConfig(gate_timeout_s=3.0), (0.0, 0.0, -3.0))
-    sc.vehicle.wind[:2] = (0.4, 0.0)  # it settles 0.4 / kp = 0.5 m off the pad
+    kp = LandingConfig().kp[0]
+    sc.vehicle.wind[:2] = (0.5 * kp, 0.0)  # it settles wind / kp = 0.5 m off the pad
     last = sc.run(30.0)
     assert last.touchdown
     decisions = [e[2]["decision"] for e in sc.events(EventKind.LANDING_DECISION)]
