@@ -10,10 +10,11 @@ every control step the camera renders the true pose through a slightly wrong
 brightness and noise and the stream's JPEG compression, on one of six pad
 designs (a bare H painted light or dark, whichever contrasts with its roof:
 ``contrasting_paint``); the detector finds the pad, the lander (EKF-like
-position and attitude with GPS drift, the range finder) steers; no MAVLink. Faster than real time. A frame's detections reach
-the lander ``--latency-steps`` control steps after it was taken (default one,
-50 ms: the agent's detector works in its own thread and the newest step takes
-its result), with the pose it was taken in, as in the agent.
+position and attitude with GPS drift, the range finder) steers; no MAVLink.
+Faster than real time. A frame's detections reach the lander
+``--latency-steps`` control steps after it was taken (default one, 50 ms: the
+agent's detector works in its own thread and the newest step takes its
+result), with the pose it was taken in, as in the agent.
 
 Figures: touchdown error (true centre of mass to true marker, horizontal);
 the paper's RMSE (each run's marker estimates L during the descent against the
