@@ -3,7 +3,8 @@
 Every sample is a fresh random scene: a ground texture, sometimes a building
 (roof, parapet, walls), one to three H pads of random designs (the positive
 class: bare H, H in a square, circle or polygon, light on dark and dark on
-light, with and without borders and decorations), marker-like distractors
+light, with and without borders and decorations; a bare H in the polarity
+that stands out from the surface it is painted on), marker-like distractors
 (rings, crosses, T, X, letters and digits, an H without its crossbar,
 ladders, solar panels, boxes), seen from 0.6–18 m at tilts up to 25° with the
 pad anywhere in the image, then degraded: vibration blur, brightness changes,
@@ -30,6 +31,7 @@ from drone_agent.sim.camera.designs import (
     MarkerDesign,
     distractor_texture,
     marker_texture,
+    mean_luminance,
     texture_pyramid,
 )
 from drone_agent.sim.camera.effects import CameraEffects, EffectsPipeline
@@ -45,6 +47,9 @@ from drone_agent.sim.camera.textures import (
 from drone_agent.vision.fisheye import CameraCalibration, rotation_from_rpy
 
 Split = Literal["train", "eval"]
+#: Bumped whenever sample ``i`` of a seed renders differently, so that no cache of frames or
+#: crops made before is read as the new ones (2: bare H pads painted to contrast, session 19).
+RENDER_VERSION = 2
 _SPLIT_SEED = {"train": 1_000, "eval": 9_000_000}
 
 
@@ -60,14 +65,38 @@ class Sample:
     distractors: int = 0
 
 
+@dataclass(frozen=True)
+class _Paint:
+    """A decal's texture; for a bare H also the other polarity, painted where this one would
+    blend into the surface (:meth:`MarkerDesign.blends_into`), as an operator paints it."""
+
+    levels: tuple[np.ndarray, ...]
+    design: MarkerDesign | None = None
+    inverted: tuple[np.ndarray, ...] | None = None
+
+    def on(self, surface_luminance: float) -> tuple[np.ndarray, ...]:
+        if self.inverted is not None and self.design is not None:
+            if self.design.blends_into(surface_luminance):
+                return self.inverted
+        return self.levels
+
+    @classmethod
+    def of_pad(cls, design: MarkerDesign) -> _Paint:
+        def levels(d: MarkerDesign) -> tuple[np.ndarray, ...]:
+            return tuple(texture_pyramid(marker_texture(d, 512), 8))
+
+        inverted = levels(design.inverted()) if design.shape == "none" else None
+        return cls(levels(design), design, inverted)
+
+
 @dataclass
 class _Pools:
     ground: list[tuple[np.ndarray, ...]] = field(default_factory=list)
     ground_texel_m: list[float] = field(default_factory=list)
     roof_tiles: list[np.ndarray] = field(default_factory=list)
     walls: list[np.ndarray] = field(default_factory=list)
-    pads: list[tuple[np.ndarray, ...]] = field(default_factory=list)
-    distractors: list[tuple[np.ndarray, ...]] = field(default_factory=list)
+    pads: list[_Paint] = field(default_factory=list)
+    distractors: list[_Paint] = field(default_factory=list)
     effects: list[EffectsPipeline] = field(default_factory=list)
 
 
@@ -98,7 +127,7 @@ class SceneSampler:
         for _ in range(confusables):
             kind = str(rng.choice(CONFUSABLE_KINDS))
             texture = distractor_texture(kind, rng, 256, letters=CONFUSABLE_LETTERS)
-            self._pools.distractors.append(tuple(texture_pyramid(texture, 8)))
+            self._pools.distractors.append(_Paint(tuple(texture_pyramid(texture, 8))))
         empty = Scene(
             ground_levels=self._pools.ground[0], ground_texel_m=self._pools.ground_texel_m[0]
         )
@@ -120,10 +149,12 @@ class SceneSampler:
             p.roof_tiles.append(surface_texture(str(rng.choice(ROOF_KINDS)), rng, 512, 0.01))
             p.walls.append(wall_texture(rng, 30.0, 20.0, 0.05))
         for _ in range(n * 8):
-            p.pads.append(tuple(texture_pyramid(marker_texture(MarkerDesign.random(rng), 512), 8)))
+            p.pads.append(_Paint.of_pad(MarkerDesign.random(rng)))
         for _ in range(n * 6):
             kind = str(rng.choice(DISTRACTOR_KINDS))
-            p.distractors.append(tuple(texture_pyramid(distractor_texture(kind, rng, 256), 8)))
+            p.distractors.append(
+                _Paint(tuple(texture_pyramid(distractor_texture(kind, rng, 256), 8)))
+            )
         for _ in range(8):
             fx = CameraEffects(
                 motion_blur_px=float(rng.choice([0.0, 0.8, 2.0, 4.0])),
@@ -172,18 +203,33 @@ class SceneSampler:
             else np.array([building.north_m, building.east_m]) + rng.uniform(-3, 3, 2)
         )
         pos = self._pose_looking_at(rng, anchor_ne, surface_down, h, R)
+        ground = mean_luminance(p.ground[g][-1])
         decals: list[Decal] = []
         if with_marker:
             decals.append(
                 self._decal(
-                    rng, "pad0", p.pads, anchor_ne, building, float(rng.uniform(1.2, 1.8)), True
+                    rng,
+                    "pad0",
+                    p.pads,
+                    anchor_ne,
+                    building,
+                    ground,
+                    float(rng.uniform(1.2, 1.8)),
+                    True,
                 )
             )
             for k in range(int(rng.choice([0, 0, 0, 1, 2]))):
                 ne = anchor_ne + rng.uniform(-1.2, 1.2, 2) * max(h, 2.0)
                 decals.append(
                     self._decal(
-                        rng, f"pad{k + 1}", p.pads, ne, building, float(rng.uniform(1.0, 2.0)), True
+                        rng,
+                        f"pad{k + 1}",
+                        p.pads,
+                        ne,
+                        building,
+                        ground,
+                        float(rng.uniform(1.0, 2.0)),
+                        True,
                     )
                 )
         for k in range(int(rng.integers(0, 7))):
@@ -195,6 +241,7 @@ class SceneSampler:
                     p.distractors,
                     ne,
                     building,
+                    ground,
                     float(rng.uniform(0.3, 2.5)),
                     False,
                 )
@@ -281,9 +328,10 @@ class SceneSampler:
     def _decal(
         rng: np.random.Generator,
         name: str,
-        pool: list[tuple[np.ndarray, ...]],
+        pool: list[_Paint],
         ne: np.ndarray,
         building: BuildingSurface | None,
+        ground_luminance: float,
         size_m: float,
         is_marker: bool,
     ) -> Decal:
@@ -294,6 +342,11 @@ class SceneSampler:
             )  # straddling the parapet: move it on the roof
             on_roof = True
         down = building.roof_down_m if (building is not None and on_roof) else 0.0
+        surface = (
+            mean_luminance(building.roof_levels[-1])
+            if building is not None and on_roof
+            else ground_luminance
+        )
         return Decal(
             name=name,
             north_m=float(ne[0]),
@@ -301,7 +354,7 @@ class SceneSampler:
             down_m=down,
             heading_rad=float(rng.uniform(-math.pi, math.pi)),
             size_m=size_m,
-            levels=pool[int(rng.integers(len(pool)))],
+            levels=pool[int(rng.integers(len(pool)))].on(surface),
             is_marker=is_marker,
         )
 

@@ -50,12 +50,11 @@ from collections import deque
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import cv2
 import numpy as np
 
 from drone_agent.config import FlightSettings
 from drone_agent.sim.camera import CameraEffects, CameraRenderer, Scene, perturbed_calibration
-from drone_agent.sim.camera.designs import MarkerDesign
+from drone_agent.sim.camera.designs import MarkerDesign, mean_luminance
 from drone_agent.sim.physics import AirframeConfig, ControlLimits, Multicopter, Setpoint
 from drone_agent.sim.rotation import quat_to_mat
 from drone_agent.sim.sensors import GNSS_RECEIVERS, Estimator, Gps, NoiseConfig, RangeFinder
@@ -135,25 +134,16 @@ class RunResult:
 
 
 def contrasting_paint(design: str, scene: Scene, world: World) -> str:
-    """The design as an operator paints it on this roof: a bare H is paint on the surface, and
-    nobody paints it the surface's colour, so it takes the polarity (light or dark H) further
-    from the surface's mean luminance under it. Pads with a background of their own are as named.
-
-    A light H on a membrane roof (its luminance 208 against the paint's 235) is invisible once
-    the exposure clips, to any detector; the render's dark fringe at a decal's edge was all that
-    showed of it (seed 3's runs 27, 31 and 49 landed by position).
+    """The design as an operator paints it on this roof: a bare H that would blend into the
+    surface under it (:meth:`MarkerDesign.blends_into`) takes the other polarity. Seed 3's runs
+    27, 31 and 49 (a light H on a membrane roof) landed by position before.
     """
-    named = MarkerDesign.named(design)
-    if named.shape != "none":
-        return design
     m = world.markers[0]
     surface = scene.ground_levels[-1]
     for b, roof in zip(world.buildings, scene.buildings, strict=True):
         if b.contains(m.north_m, m.east_m):
             surface = roof.roof_levels[-1]
-    luminance = float(cv2.cvtColor(surface, cv2.COLOR_BGR2GRAY).mean())
-    h, other = float(np.mean(named.h_color)), float(np.mean(named.pad_color))
-    if abs(luminance - h) >= abs(luminance - other):
+    if not MarkerDesign.named(design).blends_into(mean_luminance(surface)):
         return design
     parts = design.split("_")
     flipped = (

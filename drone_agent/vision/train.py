@@ -34,7 +34,13 @@ from drone_agent.vision.anchors import (
     make_anchors,
     match,
 )
-from drone_agent.vision.dataset import SceneSampler, number_list, resize_for_net, seed_list
+from drone_agent.vision.dataset import (
+    RENDER_VERSION,
+    SceneSampler,
+    number_list,
+    resize_for_net,
+    seed_list,
+)
 from drone_agent.vision.fisheye import CameraCalibration
 from drone_agent.vision.progress import Progress
 from drone_agent.vision.ssd_net import SSDLite
@@ -71,7 +77,7 @@ def build_dataset(
 
 
 def _chunk(seed: int, k: int, n: int, size: int, cache_dir: Path) -> dict[str, np.ndarray]:
-    path = cache_dir / f"train-seed{seed}-chunk{k}-n{n}-s{size}.npz"
+    path = cache_dir / f"train-r{RENDER_VERSION}-seed{seed}-chunk{k}-n{n}-s{size}.npz"
     if path.exists():
         with np.load(path) as z:
             return {key: z[key] for key in z.files}

@@ -40,7 +40,7 @@ import torch
 import torch.nn.functional as F  # noqa: N812
 from torch import nn
 
-from drone_agent.vision.dataset import SceneSampler
+from drone_agent.vision.dataset import RENDER_VERSION, SceneSampler
 from drone_agent.vision.detectors.ssd import DEFAULT_MODEL_PATH, SsdDetector
 from drone_agent.vision.fisheye import CameraCalibration
 from drone_agent.vision.progress import Progress
@@ -124,7 +124,7 @@ class CropSource:
     def key(self) -> str:
         """Names the cache: crops cut by another SSD (other proposals) are other crops."""
         ssd = hashlib.sha256(self.ssd_path.read_bytes()).hexdigest()[:8]
-        return f"seed{self.seed}-conf{self.confusables}-ssd{ssd}-c{CROP_SIZE}"
+        return f"r{RENDER_VERSION}-seed{self.seed}-conf{self.confusables}-ssd{ssd}-c{CROP_SIZE}"
 
 
 def _render_chunk(job: tuple[CropSource, int, int]) -> dict[str, np.ndarray]:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from drone_agent.sim.camera.designs import mean_luminance
 from drone_agent.vision.dataset import SceneSampler, resize_for_net
 from drone_agent.vision.detectors.classical import find_h
 from drone_agent.vision.fisheye import CameraCalibration
@@ -56,3 +57,33 @@ def test_look_alikes_are_added_to_the_scenes_on_request() -> None:
         differ += int(not np.array_equal(a.image, b.image))
         assert a.distractors == b.distractors  # as many, other textures
     assert differ >= 6
+
+
+def test_a_bare_h_is_painted_to_stand_out_from_the_surface_it_is_on() -> None:
+    """A bare H is paint on the roof or the ground: of its two polarities the frames show the one
+    further from the surface's luminance (a light H on a white membrane is no pad anyone paints)."""
+    sampler = SceneSampler(CameraCalibration.load(), seed=0, split="eval", pool_size=4)
+    paints = {id(p.levels): (p, False) for p in sampler._pools.pads}
+    paints |= {id(p.inverted): (p, True) for p in sampler._pools.pads if p.inverted is not None}
+    bare, flipped = 0, 0
+    for i in range(30):
+        sampler.sample(i, with_marker=True)
+        scene = sampler.renderer.scene
+        for d in scene.decals:
+            if not d.is_marker:
+                continue
+            paint, inverted = paints[id(d.levels)]
+            assert paint.design is not None
+            if paint.design.shape != "none":
+                assert not inverted
+                continue
+            roof = next((b for b in scene.buildings if b.roof_down_m == d.down_m), None)
+            surface = mean_luminance(
+                roof.roof_levels[-1] if roof is not None else scene.ground_levels[-1]
+            )
+            design = paint.design.inverted() if inverted else paint.design
+            h, other = np.mean(design.h_color), np.mean(design.pad_color)
+            assert abs(surface - h) >= abs(surface - other)
+            bare += 1
+            flipped += inverted
+    assert bare >= 5 and flipped >= 1

@@ -19,7 +19,7 @@ pad high unless a design says otherwise, so the pad's centre is the H's centre.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import cv2
 import numpy as np
@@ -94,6 +94,26 @@ class MarkerDesign:
             pad_color=light if inverse else dark,
         )
 
+    def blends_into(self, surface_luminance: float) -> bool:
+        """A bare H is paint on the surface, and nobody paints it the surface's colour: true when
+        this one's H is nearer the surface's mean luminance than the other paint is, so that the
+        other polarity (:meth:`inverted`) is the pad an operator would paint there. A light H on a
+        membrane roof (208 against 235) is invisible once the exposure clips, to any detector.
+        Pads with a background of their own never blend in."""
+        if self.shape != "none":
+            return False
+        h, other = float(np.mean(self.h_color)), float(np.mean(self.pad_color))
+        return abs(surface_luminance - h) < abs(surface_luminance - other)
+
+    def inverted(self) -> MarkerDesign:
+        """The same pad painted in the other polarity (a dark H for a light one)."""
+        return replace(
+            self,
+            light_on_dark=not self.light_on_dark,
+            h_color=self.pad_color,
+            pad_color=self.h_color,
+        )
+
     @classmethod
     def random(cls, rng: np.random.Generator) -> MarkerDesign:
         """A plausible pad as an operator might print it (training data)."""
@@ -120,6 +140,11 @@ class MarkerDesign:
             pad_color=dark if light_on_dark else light,  # type: ignore[arg-type]
             rotation_deg=float(rng.uniform(0, 360)),
         )
+
+
+def mean_luminance(bgr: np.ndarray) -> float:
+    """A surface's mean grey level, to set a pad's paint against (:meth:`MarkerDesign.blends_into`)."""
+    return float(cv2.cvtColor(np.ascontiguousarray(bgr[..., :3]), cv2.COLOR_BGR2GRAY).mean())
 
 
 def _canvas(size_px: int, supersample: int) -> tuple[np.ndarray, np.ndarray, int]:
