@@ -12,8 +12,6 @@ import pytest
 
 from drone_agent.sim.camera import CameraRenderer
 from drone_agent.sim.world import World
-from drone_agent.vision.anchors import iou_matrix
-from drone_agent.vision.detectors.ssd import SCORE_THRESHOLD, SsdDetector
 from drone_agent.vision.fisheye import rotation_from_rpy
 from drone_agent.vision.verifier import (
     CROP_SIZE,
@@ -129,23 +127,3 @@ def test_a_missing_or_mismatched_model_is_refused(tmp_path: Path) -> None:
     onnx.with_suffix(".json").write_text(json.dumps({**meta, "crop_size": 64}))
     with pytest.raises(ValueError, match="other crops"):
         PadVerifier(onnx)
-
-
-@pytest.mark.parametrize("view", [(3.0, 0.2, -0.3), (8.0, 3.0, -2.0), (14.0, -5.0, 6.0)])
-def test_a_loose_proposal_is_scored_again_on_its_corrected_box(
-    renderer: CameraRenderer, world: World, view: tuple[float, ...]
-) -> None:
-    """A proposal at IoU 0.3 with the pad gets a good box from the verifier but a poor score (it
-    learnt scores on boxes at IoU >= 0.5); the detector looks again on the corrected box."""
-    image, box = _pad_view(renderer, world, *view)
-    w, h = box[2] - box[0], box[3] - box[1]
-    loose = box + np.array([-0.2 * w, 0.1 * h, 0.5 * w, 0.6 * h])  # IoU 0.34
-    center = (loose[None, :2] + loose[None, 2:]) / 2
-    once = SsdDetector(threads=1, reverify_below_iou=0.0)._verify(
-        image, loose[None], center, np.array([0.5])
-    )
-    twice = SsdDetector(threads=1)._verify(image, loose[None], center, np.array([0.5]))
-    assert not once  # one look: below the operating point
-    assert len(twice) == 1
-    (detection, _), iou = twice[0], iou_matrix(np.array([twice[0][0].box_px]), box[None])[0, 0]
-    assert detection.score >= SCORE_THRESHOLD and iou > 0.8

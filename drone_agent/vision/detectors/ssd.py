@@ -32,32 +32,24 @@ import cv2
 import numpy as np
 import onnxruntime as ort
 
-from drone_agent.vision.anchors import AnchorSpec, decode, iou_matrix, make_anchors, paired_iou
+from drone_agent.vision.anchors import AnchorSpec, decode, iou_matrix, make_anchors
 from drone_agent.vision.detectors.base import Detection, Detector, Sighting, check_frame
 from drone_agent.vision.detectors.classical import find_h, undistorted_centroid
 from drone_agent.vision.fisheye import FisheyeModel
 from drone_agent.vision.verifier import DEFAULT_VERIFIER_PATH, PadVerifier
 
 DEFAULT_MODEL_PATH = Path(__file__).resolve().parent.parent / "models" / "ssd_hpad.onnx"
-# The operating point (``operating_point --seeds 0,1,2 --negatives 3000``, session 19, with the
-# second look below): the one with the most recall whose false detections stay within 1 per 1000
-# frames without a pad on each of held-out seeds 0-2 (0 / 2 / 1 in 3000 each; checked on seed 3).
-# A pad whose crop shows the H's outline needs the verifier's 0.94, one without it 0.94 / 0.95.
-# Recall there 0.809 / 0.819 / 0.801; a single look's best point (0.89, factor 0.9) had 0.784 /
-# 0.778 / 0.772 for as many false detections.
-SCORE_THRESHOLD = 0.94
-NO_H_SHAPE_FACTOR = 0.95
+# The operating point, the lowest that keeps false detections within 1 per 1000 frames without a
+# pad on each of held-out seeds 0-2 (3000 frames each; checked on seed 3): a pad whose crop shows
+# the H's outline needs the verifier's 0.89, one without it 0.89 / 0.9 = 0.99. At 0.8 seed 1 had
+# 6 per 1000; the recall it costs is 0.83 -> 0.75.
+SCORE_THRESHOLD = 0.89
+NO_H_SHAPE_FACTOR = 0.9
 PRE_NMS_TOP = 200  # anchors that go into non-maximum suppression, best first
 # A candidate's least network score: a pad's box scores 0.4-0.9 where the verifier fails it,
 # the background's best 0.1-0.25 (landing bench, bare H with a border at 1.5-5.5 m).
 CANDIDATE_SCORE = 0.3
 MAX_CANDIDATES = 2
-# A proposal whose corrected box overlaps it less than this is verified again on the corrected
-# box's crop: the verifier learnt its score on boxes at IoU >= 0.5 with a pad and its box from
-# 0.35, so a loose proposal gets a good box but a poor score, and the second look scores it as
-# the pad it is. About one proposal in fifteen moves that much.
-REVERIFY_BELOW_IOU = 0.7
-REVERIFY_MIN_SCORE = 0.05  # below this the first look saw nothing worth a second
 
 
 class SsdDetector(Detector):
@@ -75,7 +67,6 @@ class SsdDetector(Detector):
         no_h_shape_factor: float = NO_H_SHAPE_FACTOR,
         verifier_path: str | Path | None = DEFAULT_VERIFIER_PATH,
         verify_top: int = 20,
-        reverify_below_iou: float = REVERIFY_BELOW_IOU,
     ) -> None:
         path = Path(model_path)
         if not path.exists():
@@ -111,7 +102,6 @@ class SsdDetector(Detector):
         # far pads the SSD ranks 11th-20th are pads to it too (held-out AP 0.909 -> 0.924 for
         # ~0.6 ms a crop; 30 or 50 find no more).
         self.verify_top = verify_top
-        self.reverify_below_iou = reverify_below_iou
 
     def raw(self, image_bgr: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Network outputs for a frame: logits (N,) and regressions (N, 6)."""
@@ -169,11 +159,6 @@ class SsdDetector(Detector):
         h, w = image_bgr.shape[:2]
         if self.verifier is not None and len(scores):
             scores, verified = self.verifier.score(image_bgr, boxes_px)
-            again = (scores >= REVERIFY_MIN_SCORE) & (
-                paired_iou(boxes_px, verified) < self.reverify_below_iou
-            )
-            if again.any():
-                scores[again], verified[again] = self.verifier.score(image_bgr, verified[again])
             # A loose proposal's centre moves with its corrected box; the SSD's own offset of the
             # pad's centre from its box's (the fisheye's) stays.
             centers_px = (
