@@ -71,13 +71,13 @@ class _Paint:
     blend into the surface (:meth:`MarkerDesign.blends_into`), as an operator paints it."""
 
     levels: tuple[np.ndarray, ...]
-    design: MarkerDesign | None = None
+    design: MarkerDesign = MarkerDesign()  # only read with ``inverted``
     inverted: tuple[np.ndarray, ...] | None = None
 
     def on(self, surface_luminance: float) -> tuple[np.ndarray, ...]:
-        if self.inverted is not None and self.design is not None:
-            if self.design.blends_into(surface_luminance):
-                return self.inverted
+        """The texture painted on a surface of this mean luminance."""
+        if self.inverted is not None and self.design.blends_into(surface_luminance):
+            return self.inverted
         return self.levels
 
     @classmethod
@@ -87,6 +87,11 @@ class _Paint:
 
         inverted = levels(design.inverted()) if design.shape == "none" else None
         return cls(levels(design), design, inverted)
+
+    @classmethod
+    def of_texture(cls, texture: np.ndarray) -> _Paint:
+        """A distractor: one texture, whatever the surface."""
+        return cls(tuple(texture_pyramid(texture, 8)))
 
 
 @dataclass
@@ -127,7 +132,7 @@ class SceneSampler:
         for _ in range(confusables):
             kind = str(rng.choice(CONFUSABLE_KINDS))
             texture = distractor_texture(kind, rng, 256, letters=CONFUSABLE_LETTERS)
-            self._pools.distractors.append(_Paint(tuple(texture_pyramid(texture, 8))))
+            self._pools.distractors.append(_Paint.of_texture(texture))
         empty = Scene(
             ground_levels=self._pools.ground[0], ground_texel_m=self._pools.ground_texel_m[0]
         )
@@ -152,9 +157,7 @@ class SceneSampler:
             p.pads.append(_Paint.of_pad(MarkerDesign.random(rng)))
         for _ in range(n * 6):
             kind = str(rng.choice(DISTRACTOR_KINDS))
-            p.distractors.append(
-                _Paint(tuple(texture_pyramid(distractor_texture(kind, rng, 256), 8)))
-            )
+            p.distractors.append(_Paint.of_texture(distractor_texture(kind, rng, 256)))
         for _ in range(8):
             fx = CameraEffects(
                 motion_blur_px=float(rng.choice([0.0, 0.8, 2.0, 4.0])),

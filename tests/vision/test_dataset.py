@@ -73,7 +73,6 @@ def test_a_bare_h_is_painted_to_stand_out_from_the_surface_it_is_on() -> None:
             if not d.is_marker:
                 continue
             paint, inverted = paints[id(d.levels)]
-            assert paint.design is not None
             if paint.design.shape != "none":
                 assert not inverted
                 continue
