@@ -114,8 +114,11 @@ class Scenario:
             if until_done and step.done:
                 break
             v = self.vehicle
+            before = v.pos.copy()
             v.step(step.velocity_ned_m_s)
-            v.pos[2] = min(v.pos[2], self.truth[2] - GEAR_M)  # the pad stops it
+            if v.pos[2] >= self.truth[2] - GEAR_M:  # the pad stops it, and it does not slide
+                v.pos[:] = (before[0], before[1], self.truth[2] - GEAR_M)
+                v.vel[:] = 0.0
         assert step is not None
         return step
 
@@ -446,6 +449,44 @@ def test_a_gust_in_the_last_stage_holds_the_height_until_back_over_the_pad(
     assert last.touchdown
     assert np.hypot(*(sc.vehicle.pos[:2] - sc.truth[:2])) < LandingConfig().final_gate_m
     assert [e[2]["decision"] for e in sc.events(EventKind.LANDING_DECISION)] == ["touchdown"]
+
+
+class DippingRange(Scenario):
+    """A range finder whose every ``dip_every``-th reading is 5 cm short (its noise is 2 cm)."""
+
+    dip_every = 0
+
+    def sample(self) -> VehicleSample:
+        s = super().sample()
+        if self.dip_every and len(self.steps) % self.dip_every == 0 and s.range_m is not None:
+            return replace(s, range_m=s.range_m - 0.05)
+        return s
+
+
+def test_a_dip_of_the_range_under_a_held_height_is_not_a_touchdown(
+    renderer: CameraRenderer, world: World
+) -> None:
+    """The gate holds the vehicle just above the pad's touchdown range, off the pad."""
+    config = LandingConfig(gate_timeout_s=60.0)
+    sc = DippingRange(renderer, world, config, (0.0, 0.0, -2.0))
+    sc.run(3.0, until_done=False)
+    while sc.sample().range_m > 0.25:
+        sc.run(DT, until_done=False)
+    sc.vehicle.vel[:2] = (2.0, 0.0)  # a gust, then a wind that keeps it 0.4 m off
+    sc.vehicle.wind[:2] = (0.4 * config.kp[0], 0.0)
+    sc.dip_every = 3
+    sc.run(4.0, until_done=False)
+    held = sc.steps[-40:]
+    assert all(s.velocity_ned_m_s[2] == 0.0 for s in held)
+    true_range = Scenario.sample(sc).range_m  # held within a few cm of the touchdown range
+    assert config.touchdown_range_m < true_range < config.touchdown_range_m + 0.03
+    assert not any(s.touchdown for s in sc.steps)
+    assert np.hypot(*(sc.vehicle.pos[:2] - sc.truth[:2])) > 0.3
+    sc.vehicle.wind[:] = 0.0
+    last = sc.run(30.0)
+    assert last.touchdown
+    assert np.hypot(*(sc.vehicle.pos[:2] - sc.truth[:2])) < config.final_gate_m
+    assert _decisions(sc) == ["touchdown"]
 
 
 def test_the_gate_looks_ahead_at_the_velocity(renderer: CameraRenderer, world: World) -> None:
