@@ -198,13 +198,10 @@ class LandingConfig(BaseModel):
 
     # -- touchdown and the loop
     touchdown_range_m: float = Field(
-        0.12, ge=0.0, description="range reading at which the vehicle is on the pad"
-    )
-    touchdown_confirm_s: float = Field(
-        0.1,
+        0.12,
         ge=0.0,
-        description="the range reads touchdown_range_m or less this long, from a step that "
-        "descended, before the lander calls it a touchdown (one noisy reading is not one)",
+        description="range reading at which the vehicle is on the pad, where the descent profile "
+        "lets it down (off the pad the gate holds it and such a reading is noise)",
     )
     setpoint_rate_hz: float = Field(
         20.0, ge=2.0, le=100.0, description="rate the agent streams setpoints (PX4 needs > 2 Hz)"

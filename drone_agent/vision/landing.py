@@ -209,8 +209,6 @@ class PrecisionLander:
         self._last_t: float | None = None
         self._gate_held_s = 0.0  # time the gates held the height within final_gate_height_m
         self._gate_open = True
-        self._commanded_down = False  # the last step's setpoint descended
-        self._low_since: float | None = None  # range at or below touchdown_range_m since then
 
     # ----------------------------------------------------------------- helpers
 
@@ -233,24 +231,20 @@ class PrecisionLander:
                 return by_range
         return by_altitude
 
-    def _touched_down(self, s: VehicleSample) -> bool:
-        """The range has read the pad for ``touchdown_confirm_s``, from a step that descended.
+    def _touched_down(self, s: VehicleSample, estimate: np.ndarray | None, height: float) -> bool:
+        """The range reads the pad where the profile would let the vehicle down (over the pad).
 
-        A vehicle the gate holds a few centimetres above the pad reads the touchdown range now
-        and then (the range finder's noise): taken as a touchdown, it stopped guiding and pressed
-        down there, 0.44 m off. So one reading is not enough, and none counts under a held height.
+        A vehicle the gate holds a few centimetres above the ground, off the pad, reads the
+        touchdown range now and then (the range finder's noise): taken as a touchdown, it stopped
+        guiding and pressed down there, 0.44 m off. Over the pad such a reading is one.
         """
         c = self.config
         if s.range_m is None or not 0.0 < s.range_m <= c.touchdown_range_m:
-            self._low_since = None
             return False
-        if self._low_since is None and self._commanded_down:
-            self._low_since = s.t_s
-        return (
-            self._low_since is not None
-            and s.t_s - self._low_since >= c.touchdown_confirm_s
-            and self.phase is LandingPhase.DESCENDING
-        )
+        if self.phase is not LandingPhase.DESCENDING or estimate is None:
+            return False
+        error = float(np.hypot(*(estimate[:2] - s.position_ned_m[:2])))
+        return descent_speed(c, error, height, gate=self._gate_open) > 0.0
 
     def _fix(
         self, s: VehicleSample, detections: list[Detection], height: float
@@ -434,7 +428,7 @@ class PrecisionLander:
             self.frame.start_odometry()
         estimate = self.filter.estimate_ned_m
 
-        if self._touched_down(s):
+        if self._touched_down(s, estimate, height):
             self.phase = LandingPhase.TOUCHDOWN
             events.append(
                 (
@@ -643,7 +637,6 @@ class PrecisionLander:
         give_up: bool = False,
     ) -> LandingStep:
         estimate = self.filter.estimate_ned_m
-        self._commanded_down = float(velocity[2]) > 0.0
         return LandingStep(
             velocity_ned_m_s=velocity,
             yaw_rad=float(self._yaw if self._yaw is not None else s.yaw_rad),

@@ -489,6 +489,27 @@ def test_a_dip_of_the_range_under_a_held_height_is_not_a_touchdown(
     assert _decisions(sc) == ["touchdown"]
 
 
+def test_over_the_pad_the_touchdown_range_is_a_touchdown_though_the_look_ahead_holds(
+    renderer: CameraRenderer, world: World
+) -> None:
+    """Skimming the pad in a gust (the look-ahead gate closed), it lands rather than skids off."""
+    config = LandingConfig()
+    sc = Scenario(renderer, world, config, (0.0, 0.0, -2.0))
+    sc.run(3.0, until_done=False)
+    while sc.sample().range_m > config.touchdown_range_m + 0.02:
+        sc.run(DT, until_done=False)
+    sc.vehicle.vel[:2] = (0.6, 0.0)  # carried off at 0.6 m/s: 0.3 m ahead, the gate closes
+    held = sc.run(DT, until_done=False)
+    assert held.velocity_ned_m_s[2] == 0.0 and not held.touchdown
+    while sc.sample().range_m > config.touchdown_range_m:  # still sinking: the vertical lag
+        held = sc.run(DT, until_done=False)
+        assert held.velocity_ned_m_s[2] == 0.0 and not held.touchdown
+    off = np.hypot(*(sc.vehicle.pos[:2] - sc.truth[:2]))
+    assert off < config.final_gate_m
+    step = sc.run(DT, until_done=False)  # the first reading at the touchdown range
+    assert step.touchdown and _decisions(sc) == ["touchdown"]
+
+
 def test_the_gate_looks_ahead_at_the_velocity(renderer: CameraRenderer, world: World) -> None:
     sc = Scenario(renderer, world, LandingConfig(), (0.0, 0.0, -2.0))
     _down_to(sc, 0.7)
