@@ -9,7 +9,7 @@ detection are timed.
 OpenCV is limited to one thread too. Target: the SSD at ≥ 30 FPS, the camera's
 rate, so no frame is dropped.
 
-    .venv/bin/python -m benchmarks.vision_bench [--frames 150]
+    .venv/bin/python -m benchmarks.vision_bench [--frames 150] [--model M] [--verifier V]
 
 Prints a table and ends with one JSON line (``ssd_fps``, ``classical_fps``).
 """
@@ -24,7 +24,12 @@ import cv2
 import numpy as np
 
 from drone_agent.vision.dataset import SceneSampler
-from drone_agent.vision.detectors import Detector, make_detector
+from drone_agent.vision.detectors import (
+    Detector,
+    add_ssd_model_options,
+    make_detector,
+    ssd_model_options,
+)
 from drone_agent.vision.fisheye import CameraCalibration, rotation_from_rpy
 from drone_agent.vision.geolocate import GeolocationError, marker_ned
 from drone_agent.vision.progress import Progress
@@ -72,13 +77,14 @@ def main(argv: list[str] | None = None) -> None:
     )
     p.add_argument("--frames", type=int, default=150)
     p.add_argument("--seed", type=int, default=3)
+    add_ssd_model_options(p)
     args = p.parse_args(argv)
     cv2.setNumThreads(1)
     calibration = CameraCalibration.load()
     images = frames(max(3, args.frames), args.seed)
     results = {}
     for name, options in (
-        ("ssd", {"threads": 1, "lens": calibration.model}),
+        ("ssd", {"threads": 1, "lens": calibration.model, **ssd_model_options(args)}),
         ("classical", {"lens": calibration.model}),
     ):
         times = np.array(time_detector(make_detector(name, **options), images, calibration))

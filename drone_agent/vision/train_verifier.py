@@ -11,7 +11,9 @@ a few random ones, label every box by its IoU with the pads (≥ 0.5 a pad,
 (:func:`~drone_agent.vision.verifier.crops`), cache them under
 ``data/vision/``, then train a small CNN (binary cross-entropy on the label,
 smooth L1 on the box) with flips and quarter turns, and export
-``models/h_verifier.onnx`` and its metadata JSON. Needs the ``train`` extra.
+``models/h_verifier.onnx`` and its metadata JSON, and quantize it to the int8
+``models/h_verifier_int8.onnx`` the detector runs (:mod:`~drone_agent.vision.quantize`).
+Needs the ``train`` extra.
 
 Hard negatives: from epoch ``--mine-from`` on, every epoch starts by scoring
 all crops with the model so far; negatives it calls a pad with more than
@@ -44,12 +46,13 @@ from drone_agent.vision.dataset import RENDER_VERSION, SceneSampler
 from drone_agent.vision.detectors.ssd import DEFAULT_MODEL_PATH, SsdDetector
 from drone_agent.vision.fisheye import CameraCalibration
 from drone_agent.vision.progress import Progress
+from drone_agent.vision.quantize import quantize_verifier
 from drone_agent.vision.train import parse_positive, training_parser
 from drone_agent.vision.verifier import (
     BOX_SCALE,
     CROP_CONTEXT,
     CROP_SIZE,
-    DEFAULT_VERIFIER_PATH,
+    FLOAT_VERIFIER_PATH,
     NEG_IOU,
     POS_IOU,
     REST_BOX,
@@ -354,11 +357,12 @@ def train(args: argparse.Namespace) -> dict[str, object]:
         "torch": torch.__version__,
     }
     out.with_suffix(".json").write_text(json.dumps(meta, indent=2) + "\n")
+    quantize_verifier(out, seed=args.seed, ssd_path=Path(args.ssd))
     return meta
 
 
 def main(argv: list[str] | None = None) -> None:
-    p = training_parser(__doc__, ("frames", 16000), epochs=6, batch=256, out=DEFAULT_VERIFIER_PATH)
+    p = training_parser(__doc__, ("frames", 16000), epochs=6, batch=256, out=FLOAT_VERIFIER_PATH)
     p.add_argument("--width", type=int, default=16, help="channels of the first layer")
     p.add_argument("--workers", type=int, default=2, help="processes rendering frames")
     p.add_argument(

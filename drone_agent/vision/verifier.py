@@ -25,7 +25,16 @@ import onnxruntime as ort
 
 from drone_agent.vision.anchors import iou_matrix
 
-DEFAULT_VERIFIER_PATH = Path(__file__).with_name("models") / "h_verifier.onnx"
+FLOAT_VERIFIER_PATH = Path(__file__).with_name("models") / "h_verifier.onnx"  # train_verifier's
+
+
+def int8_path(float_path: Path) -> Path:
+    """Where :mod:`~drone_agent.vision.quantize` puts the int8 copy of a float verifier."""
+    return float_path.with_name(float_path.stem + "_int8.onnx")
+
+
+# What the detector runs: the int8 copy, 0.3 ms a crop against 0.56 ms on one core (quantize.py).
+DEFAULT_VERIFIER_PATH = int8_path(FLOAT_VERIFIER_PATH)
 CROP_SIZE = 48  # pixels of the square crop the network sees
 CROP_CONTEXT = 1.6  # crop side / the box's longer side
 BOX_SCALE = 0.25  # regression targets: corner offsets / crop side, divided by this
@@ -134,7 +143,8 @@ class PadVerifier:
         if not path.exists():
             raise FileNotFoundError(
                 f"verifier model not found: {path} "
-                "(train it: python -m drone_agent.vision.train_verifier)"
+                "(train it: python -m drone_agent.vision.train_verifier, which quantizes it too; "
+                "or quantize a float one: python -m drone_agent.vision.quantize)"
             )
         meta = json.loads(path.with_suffix(".json").read_text())
         if int(meta["crop_size"]) != CROP_SIZE or float(meta["crop_context"]) != CROP_CONTEXT:
