@@ -177,6 +177,12 @@ class VisionSettings(_Section):
         default=None,
         description="SSD .onnx file (default: drone_agent/vision/models/ssd_hpad.onnx)",
     )
+    verifier_path: Path | None = Field(
+        default=None,
+        description="the SSD's second stage (default: the int8 "
+        "drone_agent/vision/models/h_verifier_int8.onnx; h_verifier.onnx beside it is the float "
+        "one, for a CPU where int8 is no faster)",
+    )
     detector_threads: int = Field(default=1, ge=1, le=8, description="detector CPU threads")
     calibration: Path = Field(
         default=DEFAULT_CALIBRATION_PATH, description="camera calibration and mount (YAML)"

@@ -101,6 +101,8 @@ def build_detector(
         options["threads"] = vision.detector_threads
         if vision.model_path is not None:
             options["model_path"] = vision.model_path
+        if vision.verifier_path is not None:
+            options["verifier_path"] = vision.verifier_path
     try:
         return make_detector(vision.detector, **options), None
     except (OSError, ValueError, RuntimeError) as exc:  # no model file, or onnxruntime refuses it

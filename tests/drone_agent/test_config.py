@@ -9,7 +9,9 @@ from pydantic import ValidationError
 
 from drone_agent.config import AgentSettings, VisionSettings, load_settings
 from drone_agent.main import build_detector, main
+from drone_agent.vision.detectors.ssd import SsdDetector
 from drone_agent.vision.fisheye import CameraCalibration
+from drone_agent.vision.verifier import DEFAULT_VERIFIER_PATH, FLOAT_VERIFIER_PATH
 
 
 def test_defaults_fit_px4_sitl() -> None:
@@ -77,6 +79,19 @@ def test_the_ssd_detector_falls_back_to_the_classical_one_when_its_model_is_miss
         build_detector(missing.model_copy(update={"fallback_detector": "none"}), calibration)
     detector, note = build_detector(VisionSettings(detector="classical"), calibration)
     assert (detector.name, note) == ("classical", None)
+    no_verifier = VisionSettings(detector="ssd", verifier_path=tmp_path / "none.onnx")
+    detector, note = build_detector(no_verifier, calibration)
+    assert detector.name == "classical" and note is not None and "none.onnx" in note
+
+
+def test_the_float_verifier_can_be_chosen_over_the_int8_one() -> None:
+    calibration = CameraCalibration.load()
+    detector, note = build_detector(VisionSettings(verifier_path=FLOAT_VERIFIER_PATH), calibration)
+    assert note is None and isinstance(detector, SsdDetector) and detector.verifier is not None
+    assert detector.verifier.path == FLOAT_VERIFIER_PATH
+    detector, _ = build_detector(VisionSettings(), calibration)
+    assert isinstance(detector, SsdDetector) and detector.verifier is not None
+    assert detector.verifier.path == DEFAULT_VERIFIER_PATH
 
 
 def test_landing_gains_and_policies_come_from_the_agent_settings(

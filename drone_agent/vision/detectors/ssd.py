@@ -3,7 +3,7 @@
 Stage one: the frame is squashed to the network's square input, scored on
 every anchor, decoded and reduced by non-maximum suppression to the best
 ``verify_top`` boxes from a low score. Stage two (:mod:`drone_agent.vision.verifier`,
-``models/h_verifier.onnx``): a small CNN looks again at each proposal on a
+``models/h_verifier_int8.onnx``, the int8 copy of ``h_verifier.onnx``): a small CNN looks again at each proposal on a
 full-resolution crop and gives the probability that it is a pad, and a
 corrected box. ``refine`` then looks for the H itself inside each box
 (:func:`~drone_agent.vision.detectors.classical.find_h` on the crop at a
