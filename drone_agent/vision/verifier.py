@@ -33,7 +33,7 @@ def int8_path(float_path: Path) -> Path:
     return float_path.with_name(float_path.stem + "_int8.onnx")
 
 
-# What the detector runs: the int8 copy, 0.3 ms a crop against 0.56 ms on one core (quantize.py).
+# What the detector runs: the int8 copy, 0.36 ms a crop against 0.55 ms on one core (quantize.py).
 DEFAULT_VERIFIER_PATH = int8_path(FLOAT_VERIFIER_PATH)
 CROP_SIZE = 48  # pixels of the square crop the network sees
 CROP_CONTEXT = 1.6  # crop side / the box's longer side
