@@ -43,6 +43,7 @@ from drone_agent.vision.progress import Progress
 from drone_agent.vision.verifier import FLOAT_VERIFIER_PATH, as_blob, crops, int8_path
 
 FLOAT_HEAD = "/head/Gemm"  # train_verifier's VerifierNet.head, as torch.onnx names it
+CALIBRATION_FRAMES = 300  # 6 000 crops: more moved no range that mattered
 
 
 class _Crops(CalibrationDataReader):
@@ -73,7 +74,7 @@ def calibration_crops(source: Path, frames: int, seed: int, ssd_path: Path) -> l
 def quantize_verifier(
     source: Path,
     out: Path | None = None,
-    frames: int = 300,
+    frames: int = CALIBRATION_FRAMES,
     seed: int = 0,
     ssd_path: Path = DEFAULT_MODEL_PATH,
 ) -> dict[str, object]:
@@ -122,7 +123,9 @@ def main(argv: list[str] | None = None) -> None:
     )
     p.add_argument("--verifier", type=Path, default=FLOAT_VERIFIER_PATH, help="float ONNX model")
     p.add_argument("--out", type=Path, default=None, help="default: <verifier>_int8.onnx")
-    p.add_argument("--frames", type=int, default=300, help="training frames to calibrate on")
+    p.add_argument(
+        "--frames", type=int, default=CALIBRATION_FRAMES, help="training frames to calibrate on"
+    )
     p.add_argument("--seed", type=int, default=0, help="the verifier's training seed")
     p.add_argument("--ssd", type=Path, default=DEFAULT_MODEL_PATH, help="the proposals' SSD")
     args = p.parse_args(argv)

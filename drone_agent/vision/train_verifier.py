@@ -46,7 +46,7 @@ from drone_agent.vision.dataset import RENDER_VERSION, SceneSampler
 from drone_agent.vision.detectors.ssd import DEFAULT_MODEL_PATH, SsdDetector
 from drone_agent.vision.fisheye import CameraCalibration
 from drone_agent.vision.progress import Progress
-from drone_agent.vision.quantize import quantize_verifier
+from drone_agent.vision.quantize import CALIBRATION_FRAMES, quantize_verifier
 from drone_agent.vision.train import parse_positive, training_parser
 from drone_agent.vision.verifier import (
     BOX_SCALE,
@@ -357,7 +357,9 @@ def train(args: argparse.Namespace) -> dict[str, object]:
         "torch": torch.__version__,
     }
     out.with_suffix(".json").write_text(json.dumps(meta, indent=2) + "\n")
-    quantize_verifier(out, seed=args.seed, ssd_path=Path(args.ssd))
+    # Calibrated on the run's own frames at most (a recipe in miniature stays one).
+    calibration_frames = min(CALIBRATION_FRAMES, args.frames)
+    quantize_verifier(out, frames=calibration_frames, seed=args.seed, ssd_path=Path(args.ssd))
     return meta
 
 

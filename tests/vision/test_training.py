@@ -100,9 +100,12 @@ def test_the_verifier_recipe_exports_a_second_stage_the_detector_takes(tmp_path:
     record = json.loads(out.with_suffix(".json").read_text())
     assert record["crops"] > record["positives"] > 0
     frame = SceneSampler(CameraCalibration.load(), seed=5, split="eval").sample(0, True).image
-    detector = make_detector("ssd", verifier_path=str(out), score_threshold=0.0)
-    scores = np.array([d.score for d in detector.detect(frame)])
-    assert len(scores) and np.all((scores >= 0) & (scores <= 1))
+    for path in (out, tmp_path / "verifier_int8.onnx"):  # and the int8 copy the detector runs
+        detector = make_detector("ssd", verifier_path=str(path), score_threshold=0.0)
+        scores = np.array([d.score for d in detector.detect(frame)])
+        assert len(scores) and np.all((scores >= 0) & (scores <= 1))
+    quantized = json.loads((tmp_path / "verifier_int8.json").read_text())["quantized"]
+    assert quantized["calibration_frames"] == 16 and quantized["from"] == out.name
 
 
 def test_hard_frames_are_drawn_more_often_but_never_more_than_the_cap() -> None:
