@@ -43,7 +43,7 @@ from drone_agent.vision.progress import Progress
 from drone_agent.vision.verifier import FLOAT_VERIFIER_PATH, as_blob, crops, int8_path
 
 FLOAT_HEAD = "/head/Gemm"  # train_verifier's VerifierNet.head, as torch.onnx names it
-CALIBRATION_FRAMES = 300  # 6 000 crops: more moved no range that mattered
+CALIBRATION_FRAMES = 300  # 6 000 crops, what the committed int8 model was calibrated on
 
 
 class _Crops(CalibrationDataReader):

@@ -56,10 +56,13 @@ def _agree(
     """Median |logit difference|, share of pads on the same side of the threshold, pads."""
     pa, on = _scores(a, frames)
     pb, _ = _scores(b, frames)
-    logit = np.log(np.clip(pa, 1e-6, 1 - 1e-6) / np.clip(1 - pa, 1e-6, 1))
-    logit_b = np.log(np.clip(pb, 1e-6, 1 - 1e-6) / np.clip(1 - pb, 1e-6, 1))
     same = np.mean((pa[on] >= THRESHOLD) == (pb[on] >= THRESHOLD))
-    return float(np.median(np.abs(logit - logit_b))), float(same), int(on.sum())
+    return float(np.median(np.abs(_logit(pa) - _logit(pb)))), float(same), int(on.sum())
+
+
+def _logit(p: np.ndarray) -> np.ndarray:
+    p = np.clip(p, 1e-6, 1 - 1e-6)
+    return np.log(p / (1 - p))
 
 
 def test_the_detector_runs_the_int8_copy_of_the_committed_float_verifier() -> None:
