@@ -5,13 +5,15 @@ them without a pad, with blur, brightness and noise; they are rendered
 first, so only detection as the agent runs it (``Detector.sight``: resize,
 onnxruntime on one thread, NMS, the verifier, centre refinement, and the
 candidates of a frame without a detection) and the geolocation of the best
-detection are timed.
+detection are timed, overall and per band of height: close up (1–3 m, the
+landing's last metres) the pad's box is largest and its crops cost the most.
 OpenCV is limited to one thread too. Target: the SSD at ≥ 30 FPS, the camera's
 rate, so no frame is dropped.
 
     .venv/bin/python -m benchmarks.vision_bench [--frames 150] [--model M] [--verifier V]
 
-Prints a table and ends with one JSON line (``ssd_fps``, ``classical_fps``).
+Prints a table and ends with one JSON line (``ssd_fps``, ``classical_fps``, and
+``ssd_fps_by_height``: the SSD's rate in each band, whose least must reach the target too).
 """
 
 from __future__ import annotations
@@ -30,24 +32,32 @@ from drone_agent.vision.detectors import (
     make_detector,
     ssd_model_options,
 )
+from drone_agent.vision.evaluate import BANDS_M
 from drone_agent.vision.fisheye import CameraCalibration, rotation_from_rpy
 from drone_agent.vision.geolocate import GeolocationError, marker_ned
 from drone_agent.vision.progress import Progress
 
 
-def frames(n: int, seed: int) -> list[np.ndarray]:
+def frames(n: int, seed: int) -> tuple[list[np.ndarray], np.ndarray]:
+    """``n`` frames and the height (m) each was rendered from."""
     sampler = SceneSampler(CameraCalibration.load(), seed=seed, split="eval", pool_size=8)
     rng = np.random.default_rng(seed)
-    out = []
+    out, heights = [], []
     with Progress(n, "render") as bar:
         for i in range(n):
-            out.append(
-                sampler.sample(
-                    i, with_marker=i % 3 != 2, height_m=float(rng.uniform(1.0, 15.0))
-                ).image
-            )
+            heights.append(float(rng.uniform(1.0, 15.0)))
+            out.append(sampler.sample(i, with_marker=i % 3 != 2, height_m=heights[-1]).image)
             bar.update()
-    return out
+    return out, np.array(heights)
+
+
+def by_height(times: np.ndarray, heights: np.ndarray) -> dict[str, float]:
+    """Frames per second in each of ``evaluate``'s height bands."""
+    return {
+        f"{lo:g}-{hi:g} m": round(float(np.sum(band)) / float(times[band].sum()), 1)
+        for lo, hi in BANDS_M
+        if (band := (heights >= lo) & (heights < hi)).any()
+    }
 
 
 def time_detector(
@@ -81,7 +91,7 @@ def main(argv: list[str] | None = None) -> None:
     args = p.parse_args(argv)
     cv2.setNumThreads(1)
     calibration = CameraCalibration.load()
-    images = frames(max(3, args.frames), args.seed)
+    images, heights = frames(max(3, args.frames), args.seed)
     results = {}
     for name, options in (
         ("ssd", {"threads": 1, "lens": calibration.model, **ssd_model_options(args)}),
@@ -92,12 +102,19 @@ def main(argv: list[str] | None = None) -> None:
             "fps": round(len(times) / float(times.sum()), 1),
             "median_ms": round(float(np.median(times)) * 1000, 2),
             "p95_ms": round(float(np.percentile(times, 95)) * 1000, 2),
+            "by_height": by_height(times, heights),
         }
+    bands = list(results["ssd"]["by_height"])
     print(
-        f"{'detector':>10} {'FPS':>7} {'median ms':>10} {'p95 ms':>8}   ({len(images)} frames 900x720, one thread)"
+        f"{'detector':>10} {'FPS':>7} {'median ms':>10} {'p95 ms':>8} "
+        + "".join(f"{'FPS ' + b:>13}" for b in bands)
+        + f"   ({len(images)} frames 900x720, one thread)"
     )
     for name, r in results.items():
-        print(f"{name:>10} {r['fps']:>7.1f} {r['median_ms']:>10.2f} {r['p95_ms']:>8.2f}")
+        print(
+            f"{name:>10} {r['fps']:>7.1f} {r['median_ms']:>10.2f} {r['p95_ms']:>8.2f} "
+            + "".join(f"{r['by_height'][b]:>13.1f}" for b in bands)
+        )
     print(
         json.dumps(
             {
@@ -105,6 +122,7 @@ def main(argv: list[str] | None = None) -> None:
                 "classical_fps": results["classical"]["fps"],
                 "ssd_median_ms": results["ssd"]["median_ms"],
                 "classical_median_ms": results["classical"]["median_ms"],
+                "ssd_fps_by_height": results["ssd"]["by_height"],
                 "frames": len(images),
             }
         )

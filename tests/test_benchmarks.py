@@ -50,8 +50,12 @@ def _finite(*values: Any) -> bool:
 
 
 def test_vision_bench() -> None:
-    r = _run("benchmarks/vision_bench.py", "--frames", "5")
+    r = _run("benchmarks/vision_bench.py", "--frames", "6")
     assert _finite(r["ssd_fps"], r["classical_fps"]) and r["ssd_fps"] > 0 < r["classical_fps"]
+    bands = r["ssd_fps_by_height"]
+    assert bands and set(bands) <= {"1-3 m", "3-6 m", "6-10 m", "10-15 m"}
+    # The overall rate is the bands' weighted harmonic mean: within their range.
+    assert min(bands.values()) * 0.999 <= r["ssd_fps"] <= max(bands.values()) * 1.001
 
 
 def test_sim_bench() -> None:

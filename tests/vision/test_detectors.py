@@ -19,6 +19,7 @@ from drone_agent.vision.detectors.ssd import (
     CANDIDATE_SCORE,
     DEFAULT_MODEL_PATH,
     MAX_CANDIDATES,
+    REFINE_MAX_SIDE_PX,
     SsdDetector,
 )
 from drone_agent.vision.fisheye import CameraCalibration, rotation_from_rpy
@@ -81,6 +82,22 @@ def test_ssd_finds_the_pad_and_its_centre(
         assert ssd.score_threshold <= best.score <= 1.0
         errors.append(math.dist(best.center_px, proj.center_px))
     assert float(np.median(errors)) < 2.0 and max(errors) < 6.0, errors
+
+
+def test_a_close_pads_centre_is_the_h_fit_on_its_shrunk_crop(
+    ssd: SsdDetector, renderer: CameraRenderer, world: World
+) -> None:
+    """1.5 m over the pad (the last metres of a landing): the box is far wider than the crop the
+    H fit runs on, and the centre is still the fit's, within a pixel of the pad's."""
+    errors = []
+    for seed in range(3):
+        noisy = CameraRenderer(renderer.calibration, renderer.scene, effects=NOISY, seed=seed)
+        image, proj = _view(noisy, world, 1.5, 0.0, 0.0, (0, 0, 45))
+        (detection, refined), *_ = ssd.verified(image)
+        x0, y0, x1, y1 = detection.box_px
+        assert max(x1 - x0, y1 - y0) > 3 * REFINE_MAX_SIDE_PX and refined
+        errors.append(math.dist(detection.center_px, proj.center_px))
+    assert max(errors) < 1.0, errors
 
 
 def test_ssd_sees_no_pad_on_open_ground(

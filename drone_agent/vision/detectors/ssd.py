@@ -49,6 +49,7 @@ PRE_NMS_TOP = 200  # anchors that go into non-maximum suppression, best first
 # A candidate's least network score: a pad's box scores 0.4-0.9 where the verifier fails it,
 # the background's best 0.1-0.25 (landing bench, bare H with a border at 1.5-5.5 m).
 CANDIDATE_SCORE = 0.3
+REFINE_MAX_SIDE_PX = 160.0  # a larger pad box is shrunk to this before the H fit
 MAX_CANDIDATES = 2
 
 
@@ -247,10 +248,13 @@ def refine_center(
     if cx1 - cx0 < 8 or cy1 - cy0 < 8:
         return None
     crop = gray[cy0:cy1, cx0:cx1]
-    # Upsample small pads so the H's strokes survive thresholding; large ones are handled by find_h's pyramid.
-    up = 2.0 if side < 60 else 1.0
-    if up != 1.0:
-        crop = cv2.resize(crop, None, fx=up, fy=up, interpolation=cv2.INTER_LINEAR)
+    # Upsample small pads so the H's strokes survive thresholding; shrink large ones to where
+    # find_h's finest level already sees the H whole (its adaptive threshold's 31-px window
+    # fails inside a close pad's wide strokes, so the full-resolution levels only cost time).
+    up = 2.0 if side < 60 else min(1.0, REFINE_MAX_SIDE_PX / side)
+    if up != 1.0:  # given fx and fy, OpenCV maps coordinates by exactly these factors
+        area = cv2.INTER_AREA if up < 1.0 else cv2.INTER_LINEAR
+        crop = cv2.resize(crop, None, fx=up, fy=up, interpolation=area)
     best: tuple[float, tuple[float, float]] | None = None
     # Centroids further than 0.35 side from the guess are dropped below; the search stops at
     # 0.5 side, which leaves room for the undistorted centroid's shift.
