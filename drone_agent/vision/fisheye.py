@@ -71,6 +71,21 @@ def _polyval_ascending(coeffs: np.ndarray, x: np.ndarray | float) -> np.ndarray:
     return np.polynomial.polynomial.polyval(x, coeffs)
 
 
+def densified(outline_px: np.ndarray, step_px: float = 2.0) -> np.ndarray:
+    """A closed pixel outline (N, 2) with points every ``step_px`` along its edges.
+
+    A straight edge in fisheye pixels is curved on any plane: an outline taken off the
+    image through the lens is densified first, so that its edges stay close to the shape's.
+    Point k of edge i is ``pts[i] + (pts[i+1] - pts[i]) * k / steps[i]``, k < steps[i].
+    """
+    pts = np.asarray(outline_px, np.float64).reshape(-1, 2)
+    seg = np.roll(pts, -1, axis=0) - pts
+    steps = np.maximum(1, np.ceil(np.hypot(*seg.T) / step_px)).astype(int)
+    i = np.repeat(np.arange(len(pts)), steps)
+    k = np.arange(len(i)) - np.repeat(np.cumsum(steps) - steps, steps)
+    return pts[i] + seg[i] * k[:, None] / steps[i][:, None]
+
+
 @dataclass(frozen=True)
 class FisheyeModel:
     """OCamCalib omnidirectional model for one image size."""

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from drone_agent.vision.fisheye import CameraCalibration
+from drone_agent.vision.fisheye import CameraCalibration, densified
 from skydrop_contracts.geo import GeoPoint, LocalProjection, Ned
 
 #: ocam = (y_cam, x_cam, -z_cam): this matrix takes OCamCalib vectors to camera vectors.
@@ -62,12 +62,23 @@ def relative_position(
     center_px: tuple[float, float] | np.ndarray,
     R_ned_body: np.ndarray,  # noqa: N803
     height_m: float,
+    outline_px: np.ndarray | None = None,
 ) -> np.ndarray:
-    """``χ_rel`` = (x_rel, y_rel, H): lens → marker in NED, metres, from the marker's pixel (col, row)."""
+    """``χ_rel`` = (x_rel, y_rel, H): lens → marker in NED, metres, from the marker's pixel (col, row).
+
+    Given the H's outline (N, 2 pixels), the marker is its area centroid on the marker's plane
+    instead: each point of the outline geolocated, then the centroid of the polygon they make.
+    A centroid taken on any image plane (the pixel one or the lens's pinhole one) is not the
+    image of the H's centre once the view is tilted: 1–4 cm off at 1–4 m with 5–12° of tilt.
+    """
     if not height_m > 0:
         raise GeolocationError(f"relative height must be positive, got {height_m}")
-    u, v, f = calibration.model.ocam_vector(float(center_px[0]), float(center_px[1]))
     R = rotation_ned_ocam(calibration, R_ned_body)  # noqa: N806
+    if outline_px is not None:
+        on_plane = _plane_centroid(calibration, R, outline_px, height_m)
+        if on_plane is not None:
+            return on_plane
+    u, v, f = calibration.model.ocam_vector(float(center_px[0]), float(center_px[1]))
     down = R[2, 0] * u + R[2, 1] * v + R[2, 2] * f
     if down <= 1e-9:
         raise GeolocationError("the marker pixel's ray does not point below the horizon")
@@ -77,16 +88,39 @@ def relative_position(
     return np.array([x_rel, y_rel, height_m])
 
 
+def _plane_centroid(
+    calibration: CameraCalibration,
+    R_ned_ocam: np.ndarray,  # noqa: N803
+    outline_px: np.ndarray,
+    height_m: float,
+) -> np.ndarray | None:
+    """The area centroid of the outline on the plane ``height_m`` below the lens, as ``χ_rel``;
+    None when part of it does not meet the plane or it has no area."""
+    dense = densified(outline_px)
+    rays = calibration.model.ocam_vector(dense[:, 0], dense[:, 1]) @ R_ned_ocam.T
+    if np.any(rays[:, 2] <= 1e-9):
+        return None
+    x, y = (rays[:, :2] / rays[:, 2:] * height_m).T
+    cross = x * np.roll(y, -1) - np.roll(x, -1) * y  # the shoelace formula, in float64
+    area = cross.sum() / 2.0
+    if abs(area) < 1e-12:
+        return None
+    cx = float(((x + np.roll(x, -1)) * cross).sum() / (6.0 * area))
+    cy = float(((y + np.roll(y, -1)) * cross).sum() / (6.0 * area))
+    return np.array([cx, cy, height_m])
+
+
 def marker_ned(
     calibration: CameraCalibration,
     center_px: tuple[float, float] | np.ndarray,
     position_ned_m: np.ndarray,
     R_ned_body: np.ndarray,  # noqa: N803
     height_m: float,
+    outline_px: np.ndarray | None = None,
 ) -> np.ndarray:
     """The marker in the vehicle's NED frame: lens position + ``χ_rel``."""
     return lens_position_ned(calibration, position_ned_m, R_ned_body) + relative_position(
-        calibration, center_px, R_ned_body, height_m
+        calibration, center_px, R_ned_body, height_m, outline_px
     )
 
 

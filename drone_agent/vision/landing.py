@@ -257,7 +257,9 @@ class PrecisionLander:
             if d.score < self.config.min_score:
                 continue
             try:
-                fix = lens + relative_position(self.calibration, d.center_px, s.R_ned_body, height)
+                fix = lens + relative_position(
+                    self.calibration, d.center_px, s.R_ned_body, height, d.outline_px
+                )
             except GeolocationError:
                 continue
             rank = -d.score if estimate is None else float(np.hypot(*(fix[:2] - estimate[:2])))

@@ -4,7 +4,7 @@
     python -m drone_agent.vision.operating_point --seeds 3 --negatives 3000   # check it
 
 Runs the detector once per held-out frame (``evaluate``'s renders), keeps every
-verified box with its score and whether its crop showed the H's outline, then
+verified box with its score and, where its crop showed it, the H's outline, then
 replays each point of the grid (``--factors`` × ``--thresholds``) on what it kept.
 The chosen point is the one with the most recall (the worst seed's) among those
 whose false detections on frames without a pad stay within ``--max-false-per-1000``
@@ -45,7 +45,7 @@ class PointTally:
 
 def replay(
     detector: SsdDetector,
-    kept: list[tuple[LabelledFrame, list[tuple[Detection, bool]]]],
+    kept: list[tuple[LabelledFrame, list[Detection]]],
     factors: tuple[float, ...],
     thresholds: tuple[float, ...],
 ) -> dict[tuple[float, float], PointTally]:

@@ -93,9 +93,10 @@ def test_a_close_pads_centre_is_the_h_fit_on_its_shrunk_crop(
     for seed in range(3):
         noisy = CameraRenderer(renderer.calibration, renderer.scene, effects=NOISY, seed=seed)
         image, proj = _view(noisy, world, 1.5, 0.0, 0.0, (0, 0, 45))
-        (detection, refined), *_ = ssd.verified(image)
+        detection, *_ = ssd.verified(image)
         x0, y0, x1, y1 = detection.box_px
-        assert max(x1 - x0, y1 - y0) > 3 * REFINE_MAX_SIDE_PX and refined
+        assert max(x1 - x0, y1 - y0) > 3 * REFINE_MAX_SIDE_PX
+        assert detection.outline_px is not None  # the centre is the H fit's
         errors.append(math.dist(detection.center_px, proj.center_px))
     assert max(errors) < 1.0, errors
 

@@ -9,13 +9,16 @@ import pytest
 
 from drone_agent.sim.camera import CameraRenderer, perturbed_calibration
 from drone_agent.sim.world import World
-from drone_agent.vision.fisheye import CameraCalibration, rotation_from_rpy
+from drone_agent.vision.detectors.classical import H_TEMPLATE_OUTLINE, undistorted_centroid
+from drone_agent.vision.fisheye import CameraCalibration, densified, rotation_from_rpy
 from drone_agent.vision.geolocate import (
+    R_CAM_OCAM,
     GeolocationError,
     lens_height_from_range,
     marker_geo,
     marker_ned,
     relative_position,
+    rotation_ned_ocam,
 )
 from skydrop_contracts.geo import distance_m
 
@@ -109,3 +112,65 @@ def test_rays_that_miss_the_plane_are_refused(calibration: CameraCalibration) ->
     upside_down = rotation_from_rpy(math.pi, 0.0, 0.0)
     with pytest.raises(GeolocationError):
         relative_position(calibration, (450.0, 360.0), upside_down, 5.0)
+
+
+def _h_outline_in_image(
+    calibration: CameraCalibration,
+    R: np.ndarray,  # noqa: N803
+    height_m: float,
+    center_ne: tuple[float, float],
+    yaw_rad: float,
+) -> np.ndarray:
+    """The pixels of a 0.42 x 0.6 m H lying on the plane height_m below the lens, centred at
+    center_ne (from the lens), its edges sampled every centimetre (they are curves in the image)."""
+    template = H_TEMPLATE_OUTLINE.reshape(-1, 2).astype(np.float64)
+    ground = densified((template - template.mean(axis=0)) / 100.0, step_px=0.01)  # metres
+    c, s = math.cos(yaw_rad), math.sin(yaw_rad)
+    ne = ground @ np.array([[c, s], [-s, c]]) + center_ne
+    return _pixels(calibration, R, np.column_stack([ne, np.full(len(ne), height_m)]))
+
+
+def _pixels(calibration: CameraCalibration, R: np.ndarray, rel_ned: np.ndarray) -> np.ndarray:  # noqa: N803
+    """Where directions from the lens (NED, (N, 3)) appear in the image."""
+    rays_cam = rel_ned @ rotation_ned_ocam(calibration, R) @ R_CAM_OCAM.T  # NED -> OCam -> camera
+    return calibration.model.ray_to_pixel(rays_cam)
+
+
+@pytest.mark.parametrize(
+    ("height_m", "rpy_deg", "center_ne"),
+    [(1.5, (9.0, -6.0, 30.0), (0.3, -0.2)), (2.0, (-12.0, 8.0, 120.0), (-0.5, 0.4))],
+)
+def test_an_outline_is_geolocated_at_its_centroid_on_the_ground(
+    calibration: CameraCalibration,
+    height_m: float,
+    rpy_deg: tuple[float, float, float],
+    center_ne: tuple[float, float],
+) -> None:
+    """Tilted, the H's centroid on any image plane is centimetres off its centre on the ground;
+    the outline's centroid taken on the ground plane is the centre."""
+    R = rotation_from_rpy(*(math.radians(a) for a in rpy_deg))  # noqa: N806
+    outline = _h_outline_in_image(calibration, R, height_m, center_ne, 0.4)
+    truth = np.array([*center_ne, height_m])
+    on_ground = relative_position(calibration, (0.0, 0.0), R, height_m, outline)
+    assert np.linalg.norm(on_ground - truth) < 0.001
+    image_centroid = undistorted_centroid(outline, calibration.model)
+    assert image_centroid is not None
+    assert (
+        np.linalg.norm(relative_position(calibration, image_centroid, R, height_m) - truth) > 0.01
+    )
+
+
+def test_an_outline_that_leaves_the_plane_falls_back_to_the_centre(
+    calibration: CameraCalibration,
+) -> None:
+    """An outline with a point whose ray misses the plane cannot be measured there."""
+    R = rotation_from_rpy(math.radians(70.0), 0.0, 0.0)  # noqa: N806  # looks west: the horizon in view
+    outline = _h_outline_in_image(calibration, R, 5.0, (0.0, -8.0), 0.0)
+    sky = _pixels(calibration, R, np.array([[0.0, -10.0, -1.0]]))  # west, a little up
+    assert np.isfinite(sky).all()
+    center = tuple(outline.mean(axis=0))
+    with_sky = relative_position(calibration, center, R, 5.0, np.vstack([outline, sky]))
+    assert np.allclose(with_sky, relative_position(calibration, center, R, 5.0))
+    assert (
+        np.linalg.norm(relative_position(calibration, center, R, 5.0, outline)[:2] - (0, -8)) < 0.01
+    )

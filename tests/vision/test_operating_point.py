@@ -42,10 +42,12 @@ def test_the_chosen_point_has_the_most_worst_seed_recall_within_the_false_detect
     )  # operate() needs no network; no verifier: no penalty
     pad = (10.0, 10.0, 50.0, 50.0)
 
+    outline = np.array([[20.0, 20.0], [40.0, 20.0], [40.0, 40.0], [20.0, 40.0]])
+
     def kept(pad_score: float, false_score: float) -> list[tuple[LabelledFrame, list]]:
         return [
-            (_frame("1-3 m", [pad]), [(Detection(pad, (30.0, 30.0), pad_score), True)]),
-            (_frame("no pad", []), [(Detection(pad, (30.0, 30.0), false_score), True)]),
+            (_frame("1-3 m", [pad]), [Detection(pad, (30.0, 30.0), pad_score, outline)]),
+            (_frame("no pad", []), [Detection(pad, (30.0, 30.0), false_score, outline)]),
         ]
 
     thresholds = (0.8, 0.9, 0.95)

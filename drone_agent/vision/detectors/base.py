@@ -26,6 +26,9 @@ class Detection:
     box_px: tuple[float, float, float, float]  # x0, y0, x1, y1
     center_px: tuple[float, float]  # col, row
     score: float  # 0..1
+    #: The H's outline (N, 2), frame pixels, when ``center_px`` is its area centroid: geolocation
+    #: takes the centroid again on the ground plane, where a tilted view does not bias it.
+    outline_px: np.ndarray | None = field(default=None, compare=False, repr=False)
 
 
 @dataclass(frozen=True, slots=True)

@@ -26,7 +26,7 @@ import cv2
 import numpy as np
 
 from drone_agent.vision.detectors.base import Detection, Detector, check_frame
-from drone_agent.vision.fisheye import FisheyeModel
+from drone_agent.vision.fisheye import FisheyeModel, densified
 
 H_HEIGHT = 0.60  # of the pad side (drone_agent.sim.camera.designs)
 _CANON = (21, 30)  # (width, height) of the canonical H patch
@@ -97,14 +97,7 @@ def undistorted_centroid(outline_px: np.ndarray, model: FisheyeModel) -> tuple[f
     pad is large; in the pinhole plane the flat pad is only projectively
     distorted. None when the outline reaches past 80° off axis.
     """
-    pts = np.asarray(outline_px, np.float64)
-    seg = np.roll(pts, -1, axis=0) - pts
-    # Densify: straight in pixels is curved on the plane. Point k of segment i is
-    # pts[i] + seg[i] * k / steps[i], for k < steps[i].
-    steps = np.maximum(1, np.ceil(np.hypot(*seg.T) / 2.0)).astype(int)
-    i = np.repeat(np.arange(len(pts)), steps)
-    k = np.arange(len(i)) - np.repeat(np.cumsum(steps) - steps, steps)
-    dense = pts[i] + seg[i] * k[:, None] / steps[i][:, None]
+    dense = densified(outline_px)
     rays = model.pixel_to_ray(dense[:, 0], dense[:, 1])
     if np.any(rays[:, 2] < 0.17):
         return None
@@ -318,5 +311,7 @@ class ClassicalDetector(Detector):
             center = (
                 undistorted_centroid(b.outline_px, self.lens) if self.lens is not None else None
             ) or b.center_px
-            out.append(Detection(box_px=box, center_px=center, score=b.score))
+            out.append(
+                Detection(box_px=box, center_px=center, score=b.score, outline_px=b.outline_px)
+            )
         return out

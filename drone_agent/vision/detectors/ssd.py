@@ -139,9 +139,9 @@ class SsdDetector(Detector):
         ).reshape(-1)[:top]
         return boxes_px[order], centers_px[order], scores[order]
 
-    def verified(self, image_bgr: np.ndarray) -> list[tuple[Detection, bool]]:
-        """The proposals the verifier scores at least ``score_threshold``, each with whether its
-        crop shows the H's outline; scores before the outline's penalty (``detect`` applies it).
+    def verified(self, image_bgr: np.ndarray) -> list[Detection]:
+        """The proposals the verifier scores at least ``score_threshold``, with the H's outline
+        where their crop shows it; scores before the outline's penalty (``detect`` applies it).
         """
         return self._verify(image_bgr, *self._propose(image_bgr))
 
@@ -156,7 +156,7 @@ class SsdDetector(Detector):
         boxes_px: np.ndarray,
         centers_px: np.ndarray,
         scores: np.ndarray,
-    ) -> list[tuple[Detection, bool]]:
+    ) -> list[Detection]:
         h, w = image_bgr.shape[:2]
         if self.verifier is not None and len(scores):
             scores, verified = self.verifier.score(image_bgr, boxes_px)
@@ -181,15 +181,15 @@ class SsdDetector(Detector):
         score: float,
         w: int,
         h: int,
-    ) -> tuple[Detection, bool]:
-        """The box clipped to the frame and its centre refined to the H's, and whether it was."""
+    ) -> Detection:
+        """The box clipped to the frame and its centre refined to the H's, with its outline."""
         x0, y0, x1, y1 = (float(v) for v in box_px)
         box = (max(0.0, x0), max(0.0, y0), min(w - 1.0, x1), min(h - 1.0, y1))
         center = (float(center_px[0]), float(center_px[1]))
         refined = refine_center(gray, box, center, self.lens) if gray is not None else None
-        if refined is not None:
-            center = refined
-        return Detection(box_px=box, center_px=center, score=score), refined is not None
+        if refined is None:
+            return Detection(box_px=box, center_px=center, score=score)
+        return Detection(box_px=box, center_px=refined[0], score=score, outline_px=refined[1])
 
     def detect(self, image_bgr: np.ndarray) -> list[Detection]:
         return self.operate(self.verified(image_bgr), self.no_h_shape_factor, self.score_threshold)
@@ -204,18 +204,20 @@ class SsdDetector(Detector):
         h, w = image_bgr.shape[:2]
         best = np.flatnonzero(scores >= CANDIDATE_SCORE)[:MAX_CANDIDATES]  # NMS order: best first
         candidates = [
-            self._refined(None, boxes_px[k], centers_px[k], float(scores[k]), w, h)[0] for k in best
+            self._refined(None, boxes_px[k], centers_px[k], float(scores[k]), w, h) for k in best
         ]
         return Sighting(detections, candidates)
 
     def operate(
-        self, verified: list[tuple[Detection, bool]], no_h_shape_factor: float, threshold: float
+        self, verified: list[Detection], no_h_shape_factor: float, threshold: float
     ) -> list[Detection]:
         """The detections at an operating point: a box without the H's outline keeps
         ``no_h_shape_factor`` of its score (the outline is evidence its crop lacks), then the
         threshold, then NMS on the verified boxes."""
         factor = no_h_shape_factor if self.verifier is not None else 1.0
-        out = [d if outlined else replace(d, score=d.score * factor) for d, outlined in verified]
+        out = [
+            d if d.outline_px is not None else replace(d, score=d.score * factor) for d in verified
+        ]
         out = sorted((d for d in out if d.score >= threshold), key=lambda d: -d.score)
         return _suppress(out, self.nms_iou)[: self.max_detections]
 
@@ -237,8 +239,9 @@ def refine_center(
     box: tuple[float, float, float, float],
     guess: tuple[float, float],
     lens: FisheyeModel | None = None,
-) -> tuple[float, float] | None:
-    """The H's area centroid inside a pad box (on the undistorted plane with ``lens``), or None."""
+) -> tuple[tuple[float, float], np.ndarray] | None:
+    """The H's area centroid inside a pad box (on the undistorted plane with ``lens``) and its
+    outline (N, 2) in the frame's pixels, or None."""
     x0, y0, x1, y1 = box
     side = max(x1 - x0, y1 - y0, 8.0)
     m = 0.15 * side
@@ -255,14 +258,14 @@ def refine_center(
     if up != 1.0:  # given fx and fy, OpenCV maps coordinates by exactly these factors
         area = cv2.INTER_AREA if up < 1.0 else cv2.INTER_LINEAR
         crop = cv2.resize(crop, None, fx=up, fy=up, interpolation=area)
-    best: tuple[float, tuple[float, float]] | None = None
+    best: tuple[float, tuple[float, float], np.ndarray] | None = None
     # Centroids further than 0.35 side from the guess are dropped below; the search stops at
     # 0.5 side, which leaves room for the undistorted centroid's shift.
     near = ((guess[0] - cx0 + 0.5) * up - 0.5, (guess[1] - cy0 + 0.5) * up - 0.5, 0.5 * side * up)
     for blob in find_h(crop, min_side_px=0.25 * side * up, oblique=True, near=near):
         c = ((blob.center_px[0] + 0.5) / up - 0.5 + cx0, (blob.center_px[1] + 0.5) / up - 0.5 + cy0)
+        outline = (blob.outline_px + 0.5) / up - 0.5 + (cx0, cy0)
         if lens is not None:
-            outline = (blob.outline_px + 0.5) / up - 0.5 + (cx0, cy0)
             c = undistorted_centroid(outline, lens) or c
         expected_h = 0.6 * side
         if not 0.5 * expected_h <= blob.height_px / up <= 1.6 * expected_h:
@@ -272,5 +275,5 @@ def refine_center(
             continue
         rank = d - 5.0 * blob.score
         if best is None or rank < best[0]:
-            best = (rank, c)
-    return best[1] if best is not None else None
+            best = (rank, c, outline)
+    return (best[1], best[2]) if best is not None else None
