@@ -10,10 +10,17 @@ textures, pad designs, distractors and poses from seeds the training set
 never used, in height bands over 1–15 m, with blur, brightness, noise and
 JPEG changes, plus frames with no pad at all (false detections per 1000).
 A detection is a hit when its box overlaps a pad's with IoU ≥ 0.5; the centre
-error is between the detection's centre and the pad's projected centre.
+error is between the detection's centre and the pad's projected centre. Beside
+that, the centre is scored as the landing uses it (:mod:`~drone_agent.vision.scoring`):
+a centre hit lies within ``--center-fraction`` (0.2) × the pad's larger side of
+its centre: ``center_recall`` and ``center_precision`` at the operating threshold,
+``center_ap`` over all scores.
 ``--images/--labels`` reads YOLO labels (``class cx cy w h``, normalised; one
-file per image, same stem); there the centre is the label box's centre.
-The last line is JSON: ``ap50``, ``precision``, ``recall``, ``center_error_median_px``…
+file per image, same stem), images of any size; there the centre is the label
+box's centre, and without ``--calibration`` the photos are taken as pinhole ones
+(the image plane as it is).
+The last line is JSON: ``ap50``, ``precision``, ``recall``, ``center_recall``,
+``center_precision``, ``center_ap``, ``center_error_median_px``…
 """
 
 from __future__ import annotations
@@ -23,17 +30,14 @@ import json
 import math
 import sys
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import cv2
 import numpy as np
 
-from drone_agent.vision.anchors import iou_matrix
 from drone_agent.vision.dataset import SceneSampler
 from drone_agent.vision.detectors import (
     DETECTOR_NAMES,
-    Detection,
     Detector,
     add_ssd_model_options,
     make_detector,
@@ -42,99 +46,12 @@ from drone_agent.vision.detectors import (
 from drone_agent.vision.detectors.ssd import SCORE_THRESHOLD
 from drone_agent.vision.fisheye import CameraCalibration, FisheyeModel
 from drone_agent.vision.progress import Progress
+from drone_agent.vision.scoring import CENTER_FRACTION, LabelledFrame, Tally, score_frame
 
 BANDS_M = ((1.0, 3.0), (3.0, 6.0), (6.0, 10.0), (10.0, 15.0))
 #: Off the optical axis: straight below the vehicle, the rest of a level view, the fisheye's rim.
 VIEW_BANDS_DEG = ((0.0, 30.0), (30.0, 50.0), (50.0, 180.0))
 IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png", ".bmp")
-
-
-@dataclass(frozen=True)
-class LabelledFrame:
-    image: np.ndarray
-    boxes: np.ndarray  # (K, 4) px
-    centers: np.ndarray  # (K, 2) px
-    ignore: np.ndarray  # (J, 4) px
-    band: str
-
-
-@dataclass
-class Tally:
-    """Scored detections and pads of one band (or all)."""
-
-    scores: list[float] = field(default_factory=list)
-    hits: list[bool] = field(default_factory=list)
-    center_errors: list[float] = field(default_factory=list)
-    pads: int = 0
-    frames: int = 0
-
-    def add(self, other: Tally) -> None:
-        self.scores += other.scores
-        self.hits += other.hits
-        self.center_errors += other.center_errors
-        self.pads += other.pads
-        self.frames += other.frames
-
-    def ap50(self) -> float:
-        """VOC all-point average precision of the precision/recall curve."""
-        if self.pads == 0:
-            return float("nan")
-        order = np.argsort(-np.array(self.scores, float), kind="stable")
-        hits = np.array(self.hits, bool)[order] if self.hits else np.zeros(0, bool)
-        tp = np.cumsum(hits)
-        fp = np.cumsum(~hits)
-        recall = np.concatenate([[0.0], tp / self.pads, [tp[-1] / self.pads if len(tp) else 0.0]])
-        precision = np.concatenate([[1.0], tp / np.maximum(tp + fp, 1), [0.0]])
-        for i in range(len(precision) - 2, -1, -1):
-            precision[i] = max(precision[i], precision[i + 1])
-        return float(np.sum((recall[1:] - recall[:-1]) * precision[1:]))
-
-    def at(self, threshold: float) -> tuple[float, float, list[float]]:
-        """Precision, recall and the hits' centre errors at a score threshold."""
-        sel = [i for i, s in enumerate(self.scores) if s >= threshold]
-        tp = sum(self.hits[i] for i in sel)
-        precision = tp / len(sel) if sel else 1.0
-        recall = tp / self.pads if self.pads else float("nan")
-        errors = [self.center_errors[i] for i in sel if self.hits[i]]
-        return precision, recall, errors
-
-
-def score_frame(
-    detections: list[Detection],
-    frame: LabelledFrame,
-    in_region: Callable[[tuple[float, float]], bool] | None = None,
-) -> Tally:
-    """Greedy matching, best score first; detections on ignored (cut-off) pads count for nothing.
-
-    ``in_region`` (of a centre pixel) scores one part of the image: pads centred outside it
-    are ignored like cut-off ones, and a false detection counts only if centred inside it.
-    """
-    keep = [in_region is None or in_region((float(c[0]), float(c[1]))) for c in frame.centers]
-    t = Tally(pads=sum(keep), frames=1)
-    free = np.ones(len(frame.boxes), bool)
-    for d in sorted(detections, key=lambda d: -d.score):
-        box = np.array([d.box_px], np.float64)
-        if len(frame.boxes):
-            iou = iou_matrix(box, frame.boxes.astype(np.float64))[0]
-            iou[~free] = 0.0
-            j = int(np.argmax(iou))
-            if iou[j] >= 0.5:
-                free[j] = False
-                if keep[j]:
-                    t.scores.append(d.score)
-                    t.hits.append(True)
-                    t.center_errors.append(
-                        float(np.hypot(*(np.array(d.center_px) - frame.centers[j])))
-                    )
-                continue
-        if len(frame.ignore) and iou_matrix(box, frame.ignore.astype(np.float64))[0].max() >= 0.3:
-            continue
-        if in_region is not None and not in_region(d.center_px):
-            continue
-        t.scores.append(d.score)
-        t.hits.append(False)
-        t.center_errors.append(float("nan"))
-    return t
 
 
 def rendered_frames(seed: int, per_band: int, negatives: int) -> Iterator[LabelledFrame]:
@@ -205,6 +122,7 @@ def evaluate(
     total: int,
     threshold: float,
     lens: FisheyeModel | None = None,
+    center_fraction: float = CENTER_FRACTION,
 ) -> dict[str, object]:
     """The figures over all pad frames, per height band and, given the lens, per view angle."""
     tallies: dict[str, Tally] = {}
@@ -217,10 +135,14 @@ def evaluate(
     with Progress(total, "evaluate") as bar:
         for frame in frames:
             detections = detector.detect(frame.image)
-            tallies.setdefault(frame.band, Tally()).add(score_frame(detections, frame))
+            tallies.setdefault(frame.band, Tally()).add(
+                score_frame(detections, frame, center_fraction=center_fraction)
+            )
             if frame.band != "no pad":
                 for name, region in regions.items():
-                    views.setdefault(name, Tally()).add(score_frame(detections, frame, region))
+                    views.setdefault(name, Tally()).add(
+                        score_frame(detections, frame, region, center_fraction)
+                    )
             bar.update()
     overall = Tally()
     bands: dict[str, dict[str, float]] = {}
@@ -229,12 +151,16 @@ def evaluate(
             continue
         overall.add(t)
         p, r, errors = t.at(threshold)
+        cp, cr = t.center_at(threshold)
         bands[name] = {
             "frames": t.frames,
             "pads": t.pads,
             "ap50": round(t.ap50(), 4),
             "precision": round(p, 4),
             "recall": round(r, 4),
+            "center_ap": round(t.center_ap(), 4),
+            "center_precision": round(cp, 4),
+            "center_recall": round(cr, 4),
             "center_error_median_px": round(float(np.median(errors)), 3)
             if errors
             else float("nan"),
@@ -243,25 +169,38 @@ def evaluate(
             else float("nan"),
         }
     negatives = tallies.get("no pad", Tally())
+    # The centre figures count the false detections on pad-free frames too: a photo of the
+    # floor beside the pad is where a real camera's look-alikes are.
+    centred = Tally()
+    centred.add(overall)
+    centred.add(negatives)
     false_on_empty = sum(1 for s in negatives.scores if s >= threshold)
     sweep = {}
     sweep_points = {0.3, 0.5, 0.6, 0.7, 0.8, 0.85, 0.9, 0.95, threshold}  # and the operating one
     for th in sorted(sweep_points):
         tp_, tr_, _ = overall.at(th)
+        cp_, cr_ = centred.center_at(th)
         fp_empty = sum(1 for s in negatives.scores if s >= th)
         sweep[f"{th:g}"] = {
             "precision": round(tp_, 4),
             "recall": round(tr_, 4),
+            "center_precision": round(cp_, 4),
+            "center_recall": round(cr_, 4),
             "false_per_1000_negative_frames": round(1000.0 * fp_empty / negatives.frames, 2)
             if negatives.frames
             else None,
         }
     p, r, errors = overall.at(threshold)
+    cp, cr = centred.center_at(threshold)
     # False detections on frames with pads count against precision too; per-1000 uses pad-free frames.
     return {
         "ap50": round(overall.ap50(), 4),
         "precision": round(p, 4),
         "recall": round(r, 4),
+        "center_ap": round(centred.center_ap(), 4),
+        "center_precision": round(cp, 4),
+        "center_recall": round(cr, 4),
+        "center_fraction": center_fraction,
         "center_error_median_px": round(float(np.median(errors)), 3) if errors else float("nan"),
         "center_error_p90_px": round(float(np.percentile(errors, 90)), 3)
         if errors
@@ -308,6 +247,11 @@ def print_table(detector: str, result: dict[str, object]) -> None:
             print(
                 f"{name:>10} {'':>7} {v['pads']:>6} {v['ap50']:>7.4f} {'':>6} {v['recall']:>6.3f}"
             )
+    print(
+        f"centre (within {result['center_fraction']:g} of the pad's side): recall "
+        f"{result['center_recall']:.3f}, precision {result['center_precision']:.3f}, "
+        f"AP {result['center_ap']:.4f}"
+    )
     if result["negative_frames"]:
         print(
             f"false detections per 1000 frames without a pad: {result['false_per_1000_negative_frames']} ({result['negative_frames']} frames)"
@@ -337,7 +281,15 @@ def main(argv: list[str] | None = None) -> int:
         help="fisheye calibration of the camera that took --images: centres are then taken on "
         "the undistorted plane, as in flight (default: none, the image plane)",
     )
+    p.add_argument(
+        "--center-fraction",
+        type=float,
+        default=CENTER_FRACTION,
+        help="a centre hit lies within this fraction of the pad's larger side of its centre",
+    )
     args = p.parse_args(argv)
+    if not 0.0 < args.center_fraction <= 1.0:
+        p.error("--center-fraction must be in (0, 1]")
     if (args.images is None) != (args.labels is None):
         p.error("--images and --labels go together")
     if args.per_band < 1 or args.negatives < 0:
@@ -370,7 +322,12 @@ def main(argv: list[str] | None = None) -> int:
             frames = rendered_frames(args.seed, args.per_band, args.negatives)
         lens = options.get("lens")
         result = evaluate(
-            detector, frames, total, threshold, lens if isinstance(lens, FisheyeModel) else None
+            detector,
+            frames,
+            total,
+            threshold,
+            lens if isinstance(lens, FisheyeModel) else None,
+            args.center_fraction,
         )
     except (ValueError, FileNotFoundError) as exc:
         print(f"error: {exc}", file=sys.stderr)
