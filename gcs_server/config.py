@@ -119,6 +119,23 @@ class Settings(BaseSettings):
         description="time budgeted for each landing (marker search and slow descent), s",
     )
 
+    # --- airspace (zones and obstacles)
+    zone_horizontal_buffer_m: float = Field(
+        default=10.0,
+        ge=0.0,
+        le=1000.0,
+        description="a route keeps at least this far from a keep-out zone or obstacle sideways (and inside a keep-in area's edge), m",
+    )
+    zone_vertical_buffer_m: float = Field(
+        default=5.0,
+        ge=0.0,
+        le=1000.0,
+        description="a route keeps at least this far above or below a zone's ceiling or floor, m",
+    )
+    zone_max_vertices: int = Field(
+        default=500, ge=3, le=10000, description="most vertices in one zone polygon"
+    )
+
     max_parcel_weight_kg: float = Field(
         default=5.0, gt=0.0, le=1000.0, description="heaviest parcel accepted at registration, kg"
     )
@@ -161,6 +178,11 @@ class Settings(BaseSettings):
     map_tile_url: str = Field(
         default="",
         description="XYZ tile URL template for the map, e.g. http://tiles.local/{z}/{x}/{y}.png; empty: no tiles",
+    )
+
+    map_mbtiles_path: Path | None = Field(
+        default=None,
+        description="MBTiles file of raster tiles the GCS serves at /api/tiles/{z}/{x}/{y} for the map (overrides map_tile_url)",
     )
 
     @model_validator(mode="after")

@@ -12,6 +12,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+from numpy.typing import NDArray
 from pydantic import BaseModel, ConfigDict, Field
 
 #: PX4's CONSTANTS_RADIUS_OF_EARTH, metres.
@@ -69,6 +71,26 @@ class LocalProjection:
             * EARTH_RADIUS_M
         )
         east = k * cos_lat * math.sin(lon - self.ref_lon_rad) * EARTH_RADIUS_M
+        return north, east
+
+    def project_arrays(
+        self, lat_deg: NDArray[np.float64], lon_deg: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """``project`` for many points at once (zone outlines: thousands of vertices per request)."""
+        lat = np.radians(lat_deg)
+        d_lon = np.radians(lon_deg) - self.ref_lon_rad
+        sin_lat, cos_lat = np.sin(lat), np.cos(lat)
+        cos_d_lon = np.cos(d_lon)
+        arg = self._sin_ref_lat * sin_lat + self._cos_ref_lat * cos_lat * cos_d_lon
+        c = np.arccos(np.clip(arg, -1.0, 1.0))
+        sin_c = np.sin(c)
+        k = np.where(np.abs(c) < 1e-12, 1.0, c / np.where(sin_c == 0.0, 1.0, sin_c))
+        north = (
+            k
+            * (self._cos_ref_lat * sin_lat - self._sin_ref_lat * cos_lat * cos_d_lon)
+            * EARTH_RADIUS_M
+        )
+        east = k * cos_lat * np.sin(d_lon) * EARTH_RADIUS_M
         return north, east
 
     def reproject(self, north_m: float, east_m: float) -> tuple[float, float]:

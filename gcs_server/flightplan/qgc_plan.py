@@ -159,18 +159,12 @@ def _item(
     }
 
 
-def plan_from_points(points: Sequence[GeoPoint], *, cruise_speed_m_s: float) -> dict[str, Any]:
-    """A ``.plan`` document QGroundControl opens; ``points_from_plan`` reads it back to the same points."""
-    if len(points) < 2:
-        raise RouteError("a route needs at least 2 delivery points")
-    start, first = points[0], points[1]
-    climb_target = GeoPoint(lat=start.lat, lon=start.lon, alt_amsl=first.alt_amsl)
-    # params 1-4: takeoff (pitch, -, -, yaw), waypoint (hold s, acceptance m, pass m, yaw),
-    # land (abort alt, precision-land mode, -, yaw); None is QGC's NaN ("keep current yaw").
-    items = [_item(NAV_TAKEOFF, climb_target, 1, [0, 0, 0, None])]
-    for index, point in enumerate(points[1:-1], start=2):
-        items.append(_item(NAV_WAYPOINT, point, index, [0, 0, 0, None]))
-    items.append(_item(NAV_LAND, points[-1], len(points), [0, 0, 0, None]))
+def _plan(
+    mission_items: list[dict[str, Any]],
+    home: GeoPoint,
+    cruise_speed_m_s: float,
+    fence: dict[str, Any] | None,
+) -> dict[str, Any]:
     return {
         "fileType": "Plan",
         "version": 1,
@@ -182,9 +176,33 @@ def plan_from_points(points: Sequence[GeoPoint], *, cruise_speed_m_s: float) -> 
             "cruiseSpeed": cruise_speed_m_s,
             "hoverSpeed": cruise_speed_m_s,
             "globalPlanAltitudeMode": ALTITUDE_MODE_ABSOLUTE,
-            "plannedHomePosition": [start.lat, start.lon, start.alt_amsl],
-            "items": items,
+            "plannedHomePosition": [home.lat, home.lon, home.alt_amsl],
+            "items": mission_items,
         },
-        "geoFence": {"circles": [], "polygons": [], "version": 2},
+        "geoFence": fence or {"circles": [], "polygons": [], "version": 2},
         "rallyPoints": {"points": [], "version": 2},
     }
+
+
+def plan_with_fence(
+    fence: dict[str, Any], home: GeoPoint, cruise_speed_m_s: float
+) -> dict[str, Any]:
+    """A ``.plan`` with a fence and no mission items (QGroundControl still wants a planned home)."""
+    return _plan([], home, cruise_speed_m_s, fence)
+
+
+def plan_from_points(
+    points: Sequence[GeoPoint], *, cruise_speed_m_s: float, fence: dict[str, Any] | None = None
+) -> dict[str, Any]:
+    """A ``.plan`` document QGroundControl opens; ``points_from_plan`` reads it back to the same points."""
+    if len(points) < 2:
+        raise RouteError("a route needs at least 2 delivery points")
+    start, first = points[0], points[1]
+    climb_target = GeoPoint(lat=start.lat, lon=start.lon, alt_amsl=first.alt_amsl)
+    # params 1-4: takeoff (pitch, -, -, yaw), waypoint (hold s, acceptance m, pass m, yaw),
+    # land (abort alt, precision-land mode, -, yaw); None is QGC's NaN ("keep current yaw").
+    items = [_item(NAV_TAKEOFF, climb_target, 1, [0, 0, 0, None])]
+    for index, point in enumerate(points[1:-1], start=2):
+        items.append(_item(NAV_WAYPOINT, point, index, [0, 0, 0, None]))
+    items.append(_item(NAV_LAND, points[-1], len(points), [0, 0, 0, None]))
+    return _plan(items, start, cruise_speed_m_s, fence)

@@ -141,10 +141,18 @@ def length_m(points: Sequence[GeoPoint]) -> float:
     return sum(distance_m(a, b) for a, b in zip(points, points[1:], strict=False))
 
 
+def leg_times_s(points: Sequence[GeoPoint], envelope: FlightEnvelope) -> list[tuple[float, float]]:
+    """Each leg's flight time (dp_i → dp_i+1, and back), seconds."""
+    return [
+        (_leg_time_s(a, b, envelope), _leg_time_s(b, a, envelope))
+        for a, b in zip(points, points[1:], strict=False)
+    ]
+
+
 def estimate(points: Sequence[GeoPoint], envelope: FlightEnvelope) -> RouteEstimate:
-    legs = list(zip(points, points[1:], strict=False))
-    outbound = sum(_leg_time_s(a, b, envelope) for a, b in legs)
-    inbound = sum(_leg_time_s(b, a, envelope) for a, b in legs)
+    times = leg_times_s(points, envelope)
+    outbound = sum(out for out, _ in times)
+    inbound = sum(back for _, back in times)
     return RouteEstimate(
         length_m=length_m(points),
         round_trip_time_s=outbound + inbound + 2 * envelope.landing_allowance_s,

@@ -8,6 +8,7 @@ from .parcel import Parcel
 from .snapshot import CameraSnapshot
 from .user import AuthSession, User
 from .vehicle import Vehicle
+from .zone import Zone, ZoneKind
 
 __all__ = [
     "AuditEntry",
@@ -23,5 +24,7 @@ __all__ = [
     "User",
     "UtcDateTime",
     "Vehicle",
+    "Zone",
+    "ZoneKind",
     "utc_now",
 ]

@@ -14,9 +14,15 @@ from skydrop_contracts.enums import AgentState, CommandAction, DeliveryStatus
 from ..config import Settings
 from ..errors import Conflict
 from ..models import CommandRecord, Delivery, utc_now
-from . import audit
+from . import airspace, audit
 from .audit import Actor
-from .deliveries import UNDER_WAY, active_delivery_of, check_route_for, get_delivery
+from .deliveries import (
+    UNDER_WAY,
+    active_delivery_of,
+    check_route_for,
+    envelope_of,
+    get_delivery,
+)
 from .dispatch import CommandDispatcher
 from .state import transition
 
@@ -115,8 +121,9 @@ async def start_delivery(
         raise Conflict(
             f"vehicle {vehicle.name!r} is flying delivery {busy.id} ({busy.status.value})"
         )
-    # The vehicle's limits may have changed since the route was planned.
+    # The vehicle's limits, and the zones, may have changed since the route was planned.
     check_route_for(delivery.route(), vehicle, settings)
+    await airspace.check_route(session, settings, delivery.route(), envelope_of(vehicle, settings))
     await transition(
         session,
         delivery,

@@ -24,7 +24,7 @@ from ..flightplan.validation import (
     check_route,
 )
 from ..models import Delivery, DeliveryPoint, Parcel, TrackPoint, Vehicle, utc_now
-from . import audit, parcels
+from . import airspace, audit, parcels
 from .audit import Actor
 from .paging import paginate
 from .state import transition
@@ -134,6 +134,7 @@ async def create_delivery(
             f"vehicle {vehicle.name!r} carries at most {vehicle.max_payload_kg:g} kg"
         )
     estimate = check_route_for(points, vehicle, settings)
+    await airspace.check_route(session, settings, points, envelope_of(vehicle, settings))
     delivery = Delivery(
         parcel=parcel,
         vehicle=vehicle,

@@ -15,6 +15,7 @@ from . import (
     snapshots,
     users,
     vehicles,
+    zones,
 )
 
 api_router = APIRouter(prefix="/api")
@@ -29,5 +30,6 @@ for module in (
     route_files,
     audit,
     snapshots,
+    zones,
 ):
     api_router.include_router(module.router)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from datetime import datetime
 from typing import Annotated, Any
 
 from fastapi import APIRouter, Body, Query
@@ -10,6 +11,7 @@ from fastapi.responses import JSONResponse, Response
 
 from skydrop_contracts.geo import GeoPoint
 
+from ...airspace.fence_plan import fence_from_zones
 from ...errors import Invalid
 from ...flightplan import geojson, qgc_plan
 from ...flightplan.track_csv import track_csv
@@ -17,7 +19,8 @@ from ...flightplan.validation import RouteError, RouteLimits, check_shape, lengt
 from ...models import Delivery
 from ...schemas.deliveries import TrackPointOut
 from ...schemas.routes import RouteCheckOut, RouteIn
-from ...services import deliveries, vehicles
+from ...schemas.zones import RoutePlanIn
+from ...services import airspace, deliveries, vehicles, zones
 from ..deps import SessionDep, SettingsDep, UserDep
 from .params import ERRORS, PathId
 
@@ -34,7 +37,7 @@ PLAN_MEDIA_TYPE = "application/json"
 GEOJSON_MEDIA_TYPE = "application/geo+json"
 
 
-def _download(content: Any, filename: str, media_type: str) -> JSONResponse:
+def download(content: Any, filename: str, media_type: str) -> JSONResponse:
     return JSONResponse(
         content,
         media_type=media_type,
@@ -42,24 +45,32 @@ def _download(content: Any, filename: str, media_type: str) -> JSONResponse:
     )
 
 
-def _read(parse: Callable[[Any], list[GeoPoint]], document: Any) -> list[GeoPoint]:
+def read_route(parse: Callable[[Any], list[GeoPoint]], document: Any) -> list[GeoPoint]:
     try:
         return parse(document)
     except RouteError as exc:
         raise Invalid(exc.message, point_index=exc.index) from None
 
 
-async def _check(
-    session: SessionDep, settings: SettingsDep, points: Sequence[GeoPoint], vehicle_id: int | None
+async def check_points(
+    session: SessionDep,
+    settings: SettingsDep,
+    points: Sequence[GeoPoint],
+    vehicle_id: int | None,
+    departure: datetime | None = None,
 ) -> RouteCheckOut:
     if vehicle_id is None:
         try:
             check_shape(points, RouteLimits.from_settings(settings))
         except RouteError as exc:
             raise Invalid(exc.message, point_index=exc.index) from None
+        await airspace.check_route(
+            session, settings, points, airspace.default_envelope(settings), departure
+        )
         return RouteCheckOut(points=list(points), length_m=length_m(points))
     vehicle = await vehicles.get_vehicle(session, vehicle_id)
     estimate = deliveries.check_route_for(points, vehicle, settings)
+    await airspace.check_route(session, settings, points, deliveries.envelope_of(vehicle, settings))
     return RouteCheckOut(
         points=list(points),
         length_m=estimate.length_m,
@@ -72,8 +83,40 @@ async def _check(
 async def check_route(
     body: RouteIn, _user: UserDep, settings: SettingsDep, session: SessionDep
 ) -> RouteCheckOut:
-    """Validate delivery points (and, with ``vehicle_id``, the round trip on that vehicle's battery)."""
-    return await _check(session, settings, body.points, body.vehicle_id)
+    """Validate delivery points against the limits and the zones active now (and, with
+    ``vehicle_id``, the round trip on that vehicle's battery).
+
+    A leg that meets a zone is a 422 whose ``violations`` list every leg and zone.
+    """
+    return await check_points(session, settings, body.points, body.vehicle_id)
+
+
+@router.post("/routes/plan", response_model=RouteCheckOut)
+async def plan_route(
+    body: RoutePlanIn, _user: UserDep, settings: SettingsDep, session: SessionDep
+) -> RouteCheckOut:
+    """The shortest route from the start to the destination at the cruise height that keeps the
+    buffers clear of every zone and obstacle active while it can be flown, or a 422 saying why
+    there is none. It climbs straight up from the start and descends straight onto the destination.
+    """
+    vehicle = (
+        None if body.vehicle_id is None else await vehicles.get_vehicle(session, body.vehicle_id)
+    )
+    envelope = (
+        airspace.default_envelope(settings)
+        if vehicle is None
+        else deliveries.envelope_of(vehicle, settings)
+    )
+    points = await airspace.plan(
+        session,
+        settings,
+        body.start,
+        body.destination,
+        body.cruise_alt_amsl_m,
+        envelope,
+        body.departure,
+    )
+    return await check_points(session, settings, points, body.vehicle_id, body.departure)
 
 
 @router.post("/routes/import/plan", response_model=RouteCheckOut)
@@ -85,7 +128,9 @@ async def import_plan(
     vehicle_id: VehicleQuery = None,
 ) -> RouteCheckOut:
     """Read delivery points from a QGroundControl ``.plan`` file (its JSON as the body)."""
-    return await _check(session, settings, _read(qgc_plan.points_from_plan, document), vehicle_id)
+    return await check_points(
+        session, settings, read_route(qgc_plan.points_from_plan, document), vehicle_id
+    )
 
 
 @router.post("/routes/import/geojson", response_model=RouteCheckOut)
@@ -97,7 +142,9 @@ async def import_geojson(
     vehicle_id: VehicleQuery = None,
 ) -> RouteCheckOut:
     """Read delivery points from a GeoJSON LineString with ``[lon, lat, alt AMSL]`` positions."""
-    return await _check(session, settings, _read(geojson.points_from_geojson, document), vehicle_id)
+    return await check_points(
+        session, settings, read_route(geojson.points_from_geojson, document), vehicle_id
+    )
 
 
 @router.post("/routes/export/plan", response_class=JSONResponse)
@@ -105,11 +152,11 @@ async def export_plan(
     body: RouteIn, _user: UserDep, settings: SettingsDep, session: SessionDep
 ) -> JSONResponse:
     """Delivery points as a QGroundControl ``.plan`` file."""
-    await _check(session, settings, body.points, body.vehicle_id)
+    await check_points(session, settings, body.points, body.vehicle_id)
     plan = qgc_plan.plan_from_points(
         body.points, cruise_speed_m_s=settings.vehicle_cruise_speed_m_s
     )
-    return _download(plan, "route.plan", PLAN_MEDIA_TYPE)
+    return download(plan, "route.plan", PLAN_MEDIA_TYPE)
 
 
 @router.post("/routes/export/geojson", response_class=JSONResponse)
@@ -117,9 +164,9 @@ async def export_geojson(
     body: RouteIn, _user: UserDep, settings: SettingsDep, session: SessionDep
 ) -> JSONResponse:
     """Delivery points as GeoJSON."""
-    checked = await _check(session, settings, body.points, body.vehicle_id)
+    checked = await check_points(session, settings, body.points, body.vehicle_id)
     document = geojson.route_feature_collection(body.points, {"length_m": checked.length_m})
-    return _download(document, "route.geojson", GEOJSON_MEDIA_TYPE)
+    return download(document, "route.geojson", GEOJSON_MEDIA_TYPE)
 
 
 def _route_properties(delivery: Delivery) -> dict[str, Any]:
@@ -137,9 +184,11 @@ async def delivery_route_plan(
 ) -> JSONResponse:
     delivery = await deliveries.get_delivery(session, delivery_id)
     plan = qgc_plan.plan_from_points(
-        delivery.route(), cruise_speed_m_s=delivery.vehicle.cruise_speed_m_s
+        delivery.route(),
+        cruise_speed_m_s=delivery.vehicle.cruise_speed_m_s,
+        fence=fence_from_zones(await zones.all_zones(session)),
     )
-    return _download(plan, f"delivery-{delivery.id}.plan", PLAN_MEDIA_TYPE)
+    return download(plan, f"delivery-{delivery.id}.plan", PLAN_MEDIA_TYPE)
 
 
 @router.get("/deliveries/{delivery_id}/route.geojson", response_class=JSONResponse)
@@ -148,7 +197,7 @@ async def delivery_route_geojson(
 ) -> JSONResponse:
     delivery = await deliveries.get_delivery(session, delivery_id)
     document = geojson.route_feature_collection(delivery.route(), _route_properties(delivery))
-    return _download(document, f"delivery-{delivery.id}-route.geojson", GEOJSON_MEDIA_TYPE)
+    return download(document, f"delivery-{delivery.id}-route.geojson", GEOJSON_MEDIA_TYPE)
 
 
 async def _track(session: SessionDep, delivery_id: int) -> tuple[Delivery, list[TrackPointOut]]:
@@ -174,4 +223,4 @@ async def delivery_track_geojson(
 ) -> JSONResponse:
     delivery, track = await _track(session, delivery_id)
     document = geojson.track_feature_collection(track, _route_properties(delivery))
-    return _download(document, f"delivery-{delivery.id}-track.geojson", GEOJSON_MEDIA_TYPE)
+    return download(document, f"delivery-{delivery.id}-track.geojson", GEOJSON_MEDIA_TYPE)
