@@ -2,6 +2,8 @@
 
 Every field comes from the environment as ``SKYDROP_<NAME>`` (or a ``.env``
 file in the working directory); the CLI passes its flags as overrides.
+
+"The paper" is the reference paper cited in docs/architecture.md.
 """
 
 from __future__ import annotations

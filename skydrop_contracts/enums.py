@@ -58,7 +58,7 @@ class CommandStatus(StrEnum):
 
 
 class AgentState(StrEnum):
-    """The agent's delivery state machine (ARCHITECTURE.md)."""
+    """The agent's delivery state machine (docs/architecture.md)."""
 
     IDLE = "idle"
     READY = "ready"

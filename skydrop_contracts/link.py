@@ -6,7 +6,7 @@ authenticates the WebSocket handshake with its vehicle token
 (``Authorization: Bearer <token>``) and states ``PROTOCOL_VERSION`` in its
 ``hello``; the GCS answers ``welcome`` or ``error`` and closes.
 
-Delivery guarantees (ARCHITECTURE.md): the agent keeps every ``event`` until
+Delivery guarantees (docs/architecture.md): the agent keeps every ``event`` until
 the GCS ``ack``s its id; the GCS stores each event id once; a ``command``
 carries ``command_id`` and is applied at most once; its ``command_result``
 closes it.
@@ -14,6 +14,8 @@ closes it.
 Units are in the field names: ``_deg`` (only latitude/longitude), ``_rad``,
 ``_m`` (metres), ``_m_s`` (metres per second), ``_v``, ``_pct``, ``_ms``.
 Local vectors are NED.
+
+"The paper" is the reference paper cited in docs/architecture.md.
 """
 
 from __future__ import annotations

@@ -17,6 +17,8 @@ with the vehicle's velocity and its timers count frames of the vehicle's
 motion; a simulator running faster than real time speeds that clock up with
 the vehicle. Frames are paired with vehicle states by the agent's monotonic
 clock, the one frames are stamped with.
+
+"The paper" is the reference paper cited in docs/architecture.md.
 """
 
 from __future__ import annotations

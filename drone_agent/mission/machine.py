@@ -1,4 +1,4 @@
-"""The delivery state machine of ARCHITECTURE.md as a pure table.
+"""The delivery state machine of docs/architecture.md as a pure table.
 
 ``next_state(state, trigger)`` is the whole machine: no I/O, no clock. The
 controller feeds it triggers (from phases, commands and the autopilot) and

@@ -1,6 +1,6 @@
 """Mission mapping: delivery points → outbound mission M and return mission R.
 
-ARCHITECTURE.md, with ``DP = (dp_1 … dp_n)`` (AMSL altitudes)::
+docs/architecture.md, with ``DP = (dp_1 … dp_n)`` (AMSL altitudes)::
 
     M = {T(dp_1), W(dp_2), …, W(dp_{n-1}), L(dp_n)}
     R = {T(dp_n), W(dp_{n-1}), …, W(dp_2), L(dp_1)}

@@ -6,6 +6,8 @@ calibrated so that hovering the default vehicle (``AirframeConfig``: 9.8 kg +
 voltage is the cells' open-circuit curve at the remaining charge minus the
 internal-resistance sag. ``remaining`` is what PX4 estimates and reports
 (BATTERY_STATUS.battery_remaining, 0..1 here).
+
+"The paper" is the reference paper cited in docs/architecture.md.
 """
 
 from __future__ import annotations

@@ -39,6 +39,8 @@ first-order lag; thrust, quadratic drag on the air-relative velocity (so wind
 pushes the vehicle and the velocity integrator takes seconds to reject it) and
 gravity move it. The surface under the vehicle (``World.surface_alt_amsl``:
 ground or roof) stops it.
+
+"The paper" is the reference paper cited in docs/architecture.md.
 """
 
 from __future__ import annotations

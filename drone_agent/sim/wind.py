@@ -10,6 +10,8 @@ model feels the air-relative velocity through its drag.
 
 ``from_direction_deg`` is meteorological: the direction the wind comes FROM,
 clockwise from north (a 270° wind blows from the west toward the east).
+
+"The paper" is the reference paper cited in docs/architecture.md.
 """
 
 from __future__ import annotations

@@ -12,4 +12,6 @@
 ``sources/``       ``open_source(uri)``: MJPEG/HTTP, RTSP/file, V4L2, rendered (PX4 SITL)
 ``dataset``        rendered, labelled frames; ``train``, ``evaluate``, ``landing_bench``
 =================  ==============================================================
+
+"The paper" is the reference paper cited in docs/architecture.md.
 """

@@ -6,6 +6,8 @@ estimate while the marker is unseen) and the measured landing bench
 elsewhere. The agent reads a ``LandingConfig`` from its settings (the
 ``[landing]`` section / ``SKYDROP_LANDING__*``) and may override fields
 per delivery.
+
+"The paper" is the reference paper cited in docs/architecture.md.
 """
 
 from __future__ import annotations

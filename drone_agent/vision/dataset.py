@@ -48,7 +48,7 @@ from drone_agent.vision.fisheye import CameraCalibration, rotation_from_rpy
 
 Split = Literal["train", "eval"]
 #: Bumped whenever sample ``i`` of a seed renders differently, so that no cache of frames or
-#: crops made before is read as the new ones (2: bare H pads painted to contrast, session 19).
+#: crops made before is read as the new ones (2: a bare H painted to contrast with its surface).
 RENDER_VERSION = 2
 _SPLIT_SEED = {"train": 1_000, "eval": 9_000_000}
 

@@ -15,6 +15,8 @@ marker really is there: restart on them).
   The vehicle's position error (GPS drift and noise) then never reaches the
   guidance; when the pad overfills the view near the ground the held estimate
   does not slide with the drift.
+
+"The paper" is the reference paper cited in docs/architecture.md.
 """
 
 from __future__ import annotations

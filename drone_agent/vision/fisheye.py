@@ -34,6 +34,8 @@ Calibration file (YAML or TOML; see ``calibration/default_fisheye.yaml``)::
     mount:
       position_body_m: [x, y, z]   # lens position in FRD, metres
       rotation_rpy_deg: [r, p, y]  # extra rotation on top of the nominal down-look
+
+"The paper" is the reference paper cited in docs/architecture.md.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""GeoLocation (the paper, ARCHITECTURE.md): marker pixel + attitude + range → NED → lat/lon.
+"""GeoLocation (the paper, docs/architecture.md): marker pixel + attitude + range → NED → lat/lon.
 
 With ``[u, v, f(ρ)]`` the OCamCalib vector of the marker's pixel
 (:meth:`FisheyeModel.ocam_vector`) and ``R = R_C^N`` the rotation from the
@@ -13,6 +13,8 @@ by the relative height ``H``: ``s = H⁻¹ (R31 u + R32 v + R33 f)``, then
 ``H`` is the lens's height above the marker's surface. The 1-D range finder
 measures along the tilted body z axis from its own mount, so
 ``H = r R_nb[2, 2] + (R_nb (p_rangefinder − p_lens))_down`` (tilt corrected).
+
+"The paper" is the reference paper cited in docs/architecture.md.
 """
 
 from __future__ import annotations

@@ -9,6 +9,8 @@ Vertical (down positive): the paper's stepped profile (with, by default, PX4's
 final-approach acceptance radius over the last metre), or a gated profile
 that holds height until the horizontal error is inside a gate that shrinks
 with height, then descends at a speed proportional to the height.
+
+"The paper" is the reference paper cited in docs/architecture.md.
 """
 
 from __future__ import annotations

@@ -32,6 +32,8 @@ climb to reacquire, finally give up to a position landing); below
 used, and the descent goes on on the last estimate; a frame's candidates (boxes the
 detector did not confirm) near the estimate keep the marker tracked without moving it.
 Every decision is an event.
+
+"The paper" is the reference paper cited in docs/architecture.md.
 """
 
 from __future__ import annotations

@@ -35,6 +35,8 @@ view in which it was found); time to land. A run whose marker is never found
 estimate near dp_n, or on dp_n, flown to the ground (``runs_gave_up``).
 Figure 7 of the paper (per-frame estimate error against height) goes to a
 PNG. The last line is JSON.
+
+"The paper" is the reference paper cited in docs/architecture.md.
 """
 
 from __future__ import annotations

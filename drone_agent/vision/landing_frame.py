@@ -22,6 +22,8 @@ position's corrections drifts with them, never more than the EKF's frame itself.
 between the frames (navigation − landing) is kept for the last seconds so that a frame taken
 before the control step (a lagging detector) is put in the landing frame as of its exposure;
 ``to_navigation`` carries L back into the autopilot's frame for a position landing.
+
+"The paper" is the reference paper cited in docs/architecture.md.
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """QGroundControl ``.plan`` files (JSON, ``fileType: "Plan"``) to and from delivery points.
 
-Mapping (ARCHITECTURE.md, ``M = {T(dp_1), W(dp_2), …, L(dp_n)}``):
+Mapping (docs/architecture.md, ``M = {T(dp_1), W(dp_2), …, L(dp_n)}``):
 
 - ``mission.plannedHomePosition`` ``[lat, lon, alt AMSL]`` is ``dp_1``, the start pad;
 - a ``MAV_CMD_NAV_TAKEOFF`` (22) item says "take off at the start": its own

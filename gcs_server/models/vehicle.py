@@ -1,4 +1,7 @@
-"""Vehicles: a drone with its agent token, home pad and flight limits."""
+"""Vehicles: a drone with its agent token, home pad and flight limits.
+
+"The paper" is the reference paper cited in docs/architecture.md.
+"""
 
 from __future__ import annotations
 

@@ -1,3 +1,5 @@
+"""Vehicle request and response shapes. "The paper" is the reference paper cited in docs/architecture.md."""
+
 from __future__ import annotations
 
 from datetime import datetime

@@ -1,4 +1,4 @@
-"""The pure state table: every transition of ARCHITECTURE.md, nothing else."""
+"""The pure state table: every transition of docs/architecture.md, nothing else."""
 
 from __future__ import annotations
 

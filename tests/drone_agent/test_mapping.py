@@ -1,4 +1,4 @@
-"""Mission mapping: M and R exactly as ARCHITECTURE.md states, altitudes AMSL end to end."""
+"""Mission mapping: M and R exactly as docs/architecture.md states, altitudes AMSL end to end."""
 
 from __future__ import annotations
 

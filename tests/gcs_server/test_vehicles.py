@@ -1,4 +1,7 @@
-"""Vehicles: registration with a token shown once, limits, token authentication for the agent link."""
+"""Vehicles: registration with a token shown once, limits, token authentication for the agent link.
+
+"The paper" is the reference paper cited in docs/architecture.md.
+"""
 
 from __future__ import annotations
 

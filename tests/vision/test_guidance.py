@@ -1,4 +1,7 @@
-"""The PD law, the descent profiles and the estimate filters."""
+"""The PD law, the descent profiles and the estimate filters.
+
+"The paper" is the reference paper cited in docs/architecture.md.
+"""
 
 from __future__ import annotations
 

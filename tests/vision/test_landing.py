@@ -3,6 +3,8 @@
 The detector here is the renderer's projection of the true marker (what a
 perfect detector would return), so these tests exercise Algorithm 1, the
 profiles and the policies, not the network.
+
+"The paper" is the reference paper cited in docs/architecture.md.
 """
 
 from __future__ import annotations

@@ -16,6 +16,8 @@ What PX4 does with a PARAM_SET, seen on PX4 SITL 1.15 and in its source:
   constrained by max speed"). ``ParamTable.set`` returns both.
 
 Indexes follow PX4's sorted order, so PARAM_REQUEST_READ by index works.
+
+"The paper" is the reference paper cited in docs/architecture.md.
 """
 
 from __future__ import annotations

@@ -1,4 +1,7 @@
-"""A V4L2 camera (``/dev/videoN`` or an index), asking for the paper's 900 × 720 at 30 Hz."""
+"""A V4L2 camera (``/dev/videoN`` or an index), asking for the paper's 900 × 720 at 30 Hz.
+
+"The paper" is the reference paper cited in docs/architecture.md.
+"""
 
 from __future__ import annotations
 

@@ -61,7 +61,7 @@ export type SkydropContracts =
   | VehicleStatus
   | VehicleUpdate;
 /**
- * The agent's delivery state machine (ARCHITECTURE.md).
+ * The agent's delivery state machine (docs/architecture.md).
  */
 export type AgentState =
   | "idle"
