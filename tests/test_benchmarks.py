@@ -101,3 +101,10 @@ def test_ui_bench() -> None:
     )  # fmt: skip
     assert r["telemetry_sent"] > 0 and r["telemetry_shown"] + r["telemetry_dropped"] >= 1
     assert r["latency_p50_ms"] <= r["latency_p95_ms"] <= r["latency_max_ms"]
+
+
+def test_zone_check_bench() -> None:
+    r = _run("benchmarks/zone_check_bench.py", "--zones", "60", "--points", "20", "--runs", "5")
+    assert (r["zones"], r["points"]) == (60, 20) and r["target_median_ms"] == 50.0
+    assert _finite(r["median_ms"], r["all_pairs_median_ms"], r["speedup_vs_all_pairs"])
+    assert r["min_ms"] <= r["median_ms"] <= r["max_ms"] and r["cpu"]

@@ -86,19 +86,17 @@ def schedule(
     ]
 
 
-def _leg_lines(points: Sequence[GeoPoint], projection: LocalProjection) -> list[BaseGeometry]:
+def leg_lines(points: Sequence[GeoPoint], projection: LocalProjection) -> list[BaseGeometry]:
+    """Each leg seen from above in the projection's frame (x east, y north)."""
     north, east = projection.project_arrays(
         np.array([p.lat for p in points]), np.array([p.lon for p in points])
     )
-    lines: list[BaseGeometry] = []
-    for i in range(len(points) - 1):
-        a, b = (east[i], north[i]), (east[i + 1], north[i + 1])
-        # A vertical leg (a climb above the pad) is a point seen from above.
-        lines.append(
-            shapely.Point(a)
-            if np.hypot(b[0] - a[0], b[1] - a[1]) < 1e-6
-            else shapely.LineString([a, b])
-        )
+    xy = np.column_stack((east, north))
+    lines = list(shapely.linestrings(np.stack((xy[:-1], xy[1:]), axis=1)))
+    # A vertical leg (a climb above the pad) is a point seen from above.
+    vertical = np.flatnonzero(np.hypot(*(xy[1:] - xy[:-1]).T) < 1e-6)
+    for leg in vertical.tolist():
+        lines[leg] = shapely.Point(xy[leg])
     return lines
 
 
@@ -125,18 +123,27 @@ class Airspace:
         self.buffers = buffers
         self.blocking = [z for z in zones if z.kind is not ZoneKind.KEEP_IN]
         self.keep_in = [z for z in zones if z.kind is ZoneKind.KEEP_IN]
-        geometries = [z.geometry for z in self.blocking]
-        self.outlines = footprints(geometries, self.projection)
-        self.grown = [
-            shapely.buffer(o, buffers.horizontal_m, join_style="mitre")
-            if buffers.horizontal_m
-            else o
-            for o in self.outlines
-        ]
-        self.tree = shapely.STRtree(self.grown)
+        self.outlines = footprints([z.geometry for z in self.blocking], self.projection)
+        self.tree = shapely.STRtree(self.outlines)
+        self._grown: dict[int, BaseGeometry] = {}
         self.keep_in_shrunk = footprints(
             [z.geometry for z in self.keep_in], self.projection, -buffers.horizontal_m
         )
+
+    def _grown_outline(self, zone_index: int) -> BaseGeometry:
+        # Grown only when a leg comes near (most zones never do), with round corners: "within
+        # the buffer" as the index's dwithin query means it.
+        if zone_index not in self._grown:
+            outline = self.outlines[zone_index]
+            self._grown[zone_index] = shapely.buffer(outline, self.buffers.horizontal_m)
+        return self._grown[zone_index]
+
+    def candidates(self, lines: Sequence[BaseGeometry]) -> tuple[list[int], list[int]]:
+        """(leg, zone) pairs where the leg passes within the horizontal buffer of the outline."""
+        legs, zones = self.tree.query(
+            lines, predicate="dwithin", distance=self.buffers.horizontal_m
+        )
+        return legs.tolist(), zones.tolist()
 
     def _blocking_hit(
         self, zone_index: int, line: BaseGeometry, a: GeoPoint, b: GeoPoint, pad: GeoPoint | None
@@ -154,7 +161,7 @@ class Airspace:
             seen = _alt_range(line, outline, a.alt_amsl, b.alt_amsl)
             low, high = zone.floor_amsl_m, zone.ceiling_amsl_m - ROOF_TOLERANCE_M
         else:
-            seen = _alt_range(line, self.grown[zone_index], a.alt_amsl, b.alt_amsl)
+            seen = _alt_range(line, self._grown_outline(zone_index), a.alt_amsl, b.alt_amsl)
             low = zone.floor_amsl_m - self.buffers.vertical_m
             high = zone.ceiling_amsl_m + self.buffers.vertical_m
         if seen is None or seen[1] < low or seen[0] > high:
@@ -165,10 +172,9 @@ class Airspace:
         self, points: Sequence[GeoPoint], windows: Sequence[LegWindow]
     ) -> list[Violation]:
         """Every (leg, zone) clash in flight order: the outbound legs, then the return legs."""
-        lines = _leg_lines(points, self.projection)
+        lines = leg_lines(points, self.projection)
         found: dict[tuple[int, int, int], Violation] = {}
-        leg_ids, zone_ids = self.tree.query(lines, predicate="intersects")
-        for leg, zone_index in zip(leg_ids.tolist(), zone_ids.tolist(), strict=True):
+        for leg, zone_index in zip(*self.candidates(lines), strict=True):
             a, b = points[leg], points[leg + 1]
             pad = b if leg + 2 == len(points) else a if leg == 0 else None
             hit = self._blocking_hit(zone_index, lines[leg], a, b, pad)
