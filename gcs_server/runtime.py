@@ -18,6 +18,7 @@ from .migrate import check_schema
 from .security import PasswordHasher
 from .services.dispatch import CommandDispatcher
 from .throttle import LoginThrottle
+from .tiles import MBTiles
 
 
 @dataclass(slots=True)
@@ -30,11 +31,14 @@ class Runtime:
     dispatcher: CommandDispatcher
     #: The agent link (sessions, hub, live fan-out); None only in a runtime built without it.
     link: AgentLink | None = None
+    #: The base map's tiles when ``map_mbtiles_path`` names a file.
+    tiles: MBTiles | None = None
 
 
 @asynccontextmanager
 async def open_runtime(settings: Settings) -> AsyncIterator[Runtime]:
     """Connect, refuse an out-of-date schema, build the parts; dispose of them on exit."""
+    tiles = None if settings.map_mbtiles_path is None else MBTiles(settings.map_mbtiles_path)
     engine = create_engine_for(settings.database_url)
     try:
         await check_schema(engine)
@@ -48,6 +52,9 @@ async def open_runtime(settings: Settings) -> AsyncIterator[Runtime]:
                 login_throttle=LoginThrottle(settings.login_max_failures, settings.login_window_s),
                 dispatcher=link.dispatcher,
                 link=link,
+                tiles=tiles,
             )
     finally:
         await engine.dispose()
+        if tiles is not None:
+            tiles.close()

@@ -13,6 +13,7 @@ from . import (
     parcels,
     route_files,
     snapshots,
+    tiles,
     users,
     vehicles,
     zones,
@@ -31,5 +32,6 @@ for module in (
     audit,
     snapshots,
     zones,
+    tiles,
 ):
     api_router.include_router(module.router)

@@ -4,7 +4,7 @@ from fastapi import APIRouter
 from pydantic import BaseModel, Field
 
 from ... import __version__
-from ..deps import SettingsDep
+from ..deps import RuntimeDep, SettingsDep
 
 router = APIRouter(tags=["config"])
 
@@ -16,6 +16,8 @@ class UiConfigOut(BaseModel):
     map_tile_url: str = Field(
         description="XYZ tile URL template; empty: draw the map without tiles"
     )
+    map_attribution: str = Field(description="credit for the map tiles (plain text)")
+    map_max_native_zoom: int = Field(description="the deepest zoom the tiles exist for")
     alt_amsl_min_m: float
     alt_amsl_max_m: float
     max_height_above_start_m: float
@@ -28,7 +30,20 @@ class UiConfigOut(BaseModel):
     command_timeout_s: float
 
 
+#: The tile route (api/routes/tiles.py) as the map's URL template.
+LOCAL_TILE_URL = "/api/tiles/{z}/{x}/{y}"
+#: How deep a tile server configured by URL is assumed to go (OpenStreetMap's servers do).
+URL_TILES_MAX_ZOOM = 19
+
+
 @router.get("/config", response_model=UiConfigOut)
-async def get_config(settings: SettingsDep) -> UiConfigOut:
-    shared = settings.model_dump(include=set(UiConfigOut.model_fields) - {"version"})
-    return UiConfigOut(version=__version__, **shared)
+async def get_config(settings: SettingsDep, runtime: RuntimeDep) -> UiConfigOut:
+    own = {"version", "map_attribution", "map_max_native_zoom"}
+    shared = settings.model_dump(include=set(UiConfigOut.model_fields) - own)
+    if runtime.tiles is None:
+        base_map = {"map_attribution": "", "map_max_native_zoom": URL_TILES_MAX_ZOOM}
+    else:
+        info = runtime.tiles.info
+        shared["map_tile_url"] = LOCAL_TILE_URL
+        base_map = {"map_attribution": info.attribution, "map_max_native_zoom": info.max_zoom}
+    return UiConfigOut(version=__version__, **shared, **base_map)

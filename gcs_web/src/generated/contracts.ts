@@ -3,6 +3,7 @@
 export type SkydropContracts =
   | AgentState
   | AuditOut
+  | CircleGeometry
   | CommandAction
   | CommandCreate
   | CommandOut
@@ -20,6 +21,7 @@ export type SkydropContracts =
   | GpsFix
   | HealthOut
   | LandingSettings
+  | LatLon
   | LinkHealth
   | LiveCommand
   | LiveDelivery
@@ -39,14 +41,17 @@ export type SkydropContracts =
   | PageParcelOut
   | PageUserOut
   | PageVehicleOut
+  | PageZoneOut
   | ParcelCreate
   | ParcelOut
   | ParcelStatus
   | ParcelUpdate
   | PasswordChange
+  | PolygonGeometry
   | Role
   | RouteCheckOut
   | RouteIn
+  | RoutePlanIn
   | SnapshotRequested
   | StartOut
   | Telemetry
@@ -59,7 +64,11 @@ export type SkydropContracts =
   | VehicleOut
   | VehicleRegistered
   | VehicleStatus
-  | VehicleUpdate;
+  | VehicleUpdate
+  | ZoneImportOut
+  | ZoneIn
+  | ZoneKind
+  | ZoneOut;
 /**
  * The agent's delivery state machine (docs/architecture.md).
  */
@@ -136,6 +145,7 @@ export type LiveFrame = (
   | LiveState
 )[];
 export type Role = "admin" | "operator" | "viewer";
+export type ZoneKind = "keep_out" | "keep_in" | "obstacle";
 
 export interface AuditOut {
   action: string;
@@ -148,6 +158,24 @@ export interface AuditOut {
   entity_type: string;
   id: number;
   user_id: number | null;
+}
+export interface CircleGeometry {
+  center: LatLon;
+  /**
+   * metres
+   */
+  radius_m: number;
+  type: "circle";
+}
+export interface LatLon {
+  /**
+   * latitude, degrees (WGS-84)
+   */
+  lat: number;
+  /**
+   * longitude, degrees (WGS-84)
+   */
+  lon: number;
 }
 export interface CommandCreate {
   action: OperatorAction;
@@ -673,6 +701,38 @@ export interface PageVehicleOut {
    */
   total: number;
 }
+export interface PageZoneOut {
+  items: ZoneOut[];
+  limit: number;
+  offset: number;
+  /**
+   * matching rows in all pages
+   */
+  total: number;
+}
+export interface ZoneOut {
+  active_from: string | null;
+  active_until: string | null;
+  ceiling_amsl_m: number;
+  created_at: string;
+  floor_amsl_m: number;
+  geometry: PolygonGeometry | CircleGeometry;
+  id: number;
+  kind: ZoneKind;
+  name: string;
+  reason: string;
+  updated_at: string;
+}
+export interface PolygonGeometry {
+  type: "polygon";
+  /**
+   * the outline's corners in order (closing the ring is optional); edges must not cross
+   *
+   * @minItems 3
+   * @maxItems 10000
+   */
+  vertices: [LatLon, LatLon, LatLon, ...LatLon[]];
+}
 export interface ParcelCreate {
   description?: string;
   /**
@@ -750,6 +810,22 @@ export interface RouteIn {
    */
   vehicle_id?: number | null;
 }
+export interface RoutePlanIn {
+  /**
+   * the height the route flies at between the pads
+   */
+  cruise_alt_amsl_m: number;
+  /**
+   * when the flight leaves (zones active then count); none: now
+   */
+  departure?: string | null;
+  destination: GeoPoint;
+  start: GeoPoint;
+  /**
+   * time the flight (and check the battery) for this vehicle
+   */
+  vehicle_id?: number | null;
+}
 export interface SnapshotRequested {
   delivery_id: number | null;
   detail: string;
@@ -767,6 +843,14 @@ export interface UiConfigOut {
   alt_amsl_min_m: number;
   command_timeout_s: number;
   landing_allowance_s: number;
+  /**
+   * credit for the map tiles (plain text)
+   */
+  map_attribution: string;
+  /**
+   * the deepest zoom the tiles exist for
+   */
+  map_max_native_zoom: number;
   /**
    * XYZ tile URL template; empty: draw the map without tiles
    */
@@ -816,4 +900,39 @@ export interface VehicleUpdate {
   home?: GeoPoint | null;
   limits?: FlightLimits | null;
   name?: string | null;
+}
+export interface ZoneImportOut {
+  /**
+   * a .plan's mission as delivery points, when it has one
+   */
+  route?: RouteCheckOut | null;
+  /**
+   * the zones stored from the file
+   */
+  zones: ZoneOut[];
+}
+/**
+ * A zone or an obstacle; ``PUT`` replaces every field.
+ */
+export interface ZoneIn {
+  /**
+   * active from (ISO 8601 with zone); none: always was
+   */
+  active_from?: string | null;
+  /**
+   * active until (ISO 8601 with zone); none: for good
+   */
+  active_until?: string | null;
+  /**
+   * metres above mean sea level
+   */
+  ceiling_amsl_m: number;
+  /**
+   * metres above mean sea level
+   */
+  floor_amsl_m: number;
+  geometry: PolygonGeometry | CircleGeometry;
+  kind?: ZoneKind;
+  name: string;
+  reason?: string;
 }
