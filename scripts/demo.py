@@ -29,16 +29,19 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import httpx
+from sqlalchemy.ext.asyncio import AsyncSession
 
 from drone_agent.sim.world import DEFAULT_WORLD_PATH, World
 from gcs_server import migrate
 from gcs_server.config import Settings
 from gcs_server.db import create_engine_for, session_factory
+from gcs_server.models import ZoneKind
 from gcs_server.schemas.parcels import ParcelCreate
 from gcs_server.schemas.users import UserCreate
 from gcs_server.schemas.vehicles import VehicleCreate
+from gcs_server.schemas.zones import LatLon, PolygonGeometry, ZoneIn
 from gcs_server.security import PasswordHasher
-from gcs_server.services import deliveries, parcels, users, vehicles
+from gcs_server.services import deliveries, parcels, users, vehicles, zones
 from gcs_server.services.audit import SYSTEM
 from gcs_server.services.deliveries import DeliveryFilter
 from skydrop_contracts.enums import DeliveryStatus, Role
@@ -154,11 +157,33 @@ def wait_healthy(url: str, process: subprocess.Popen[bytes], timeout_s: float = 
     raise SystemExit(f"[demo] the GCS did not answer at {url} within {timeout_s:.0f} s")
 
 
+async def _seed_obstacles(session: AsyncSession, settings: Settings, world: World) -> None:
+    """The world's buildings as known obstacles (from the ground to the roof), once."""
+    known = {z.name for z in await zones.all_zones(session) if z.kind is ZoneKind.OBSTACLE}
+    new = []
+    for building in world.buildings:
+        if building.name in known:
+            continue
+        corners = [world.projection.reproject(n, e) for n, e in building.corners()]
+        obstacle = ZoneIn(
+            name=building.name,
+            kind=ZoneKind.OBSTACLE,
+            reason="building in the simulated world",
+            geometry=PolygonGeometry(vertices=[LatLon(lat=lat, lon=lon) for lat, lon in corners]),
+            floor_amsl_m=world.ground_alt_amsl,
+            ceiling_amsl_m=building.roof_alt_amsl,
+        )
+        new.append(zones.checked(obstacle, settings))
+    if new:
+        await zones.create_zones(session, SYSTEM, new, source="demo")
+
+
 async def _seed(settings: Settings) -> tuple[str, int | None]:
     """The demo vehicle (a fresh agent token each run: tokens are stored hashed) and a ready delivery."""
     engine = create_engine_for(settings.database_url)
     try:
         async with session_factory(engine)() as session:
+            await _seed_obstacles(session, settings, World.load(DEFAULT_WORLD_PATH))
             known, _ = await vehicles.list_vehicles(session, 1000, 0)
             vehicle = next((v for v in known if v.name == DEMO_VEHICLE), None)
             if vehicle is None:

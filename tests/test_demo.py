@@ -125,6 +125,11 @@ async def test_make_demo_runs_the_system_and_is_idempotent(tmp_path: Path) -> No
             detail = (await api.get(f"/api/deliveries/{planned['id']}")).json()
             assert distance_m(_geo(detail["points"][-1]), world.marker_geo("destination")) < 0.1
             assert detail["landing"]["marker_size_m"] == pad.size_m
+            # The world's buildings are known obstacles, the roof pad's among them.
+            obstacles = (await api.get("/api/zones", params={"kind": "obstacle"})).json()["items"]
+            assert [(z["name"], z["ceiling_amsl_m"]) for z in obstacles] == [
+                (b.name, b.roof_alt_amsl) for b in world.buildings
+            ]
     finally:
         assert await demo.stop(first) == 0, "".join(demo.lines[-30:])
 

@@ -59,6 +59,15 @@ class Building:
     heading_rad: float
     roof_alt_amsl: float
 
+    def corners(self) -> list[tuple[float, float]]:
+        """The footprint's corners (north_m, east_m), in order around it."""
+        c, s = math.cos(self.heading_rad), math.sin(self.heading_rad)
+        half_l, half_w = self.length_m / 2, self.width_m / 2
+        return [
+            (self.north_m + a * c - b * s, self.east_m + a * s + b * c)
+            for a, b in ((half_l, half_w), (half_l, -half_w), (-half_l, -half_w), (-half_l, half_w))
+        ]
+
     def contains(self, north_m: float, east_m: float) -> bool:
         dn, de = north_m - self.north_m, east_m - self.east_m
         c, s = math.cos(self.heading_rad), math.sin(self.heading_rad)
