@@ -9,6 +9,8 @@ export class ApiError extends Error {
   constructor(
     readonly status: number,
     readonly errors: FieldErrors,
+    /** The error's JSON body as sent, for answers with more than messages (route violations). */
+    readonly body: unknown = null,
   ) {
     super(errors.form[0] ?? Object.values(errors.fields)[0]?.[0] ?? `HTTP ${status}`);
   }
@@ -53,7 +55,7 @@ export class Api {
     }
     if (!res.ok) {
       if (res.status === 401 && !path.endsWith("/auth/login")) this.onUnauthorized?.();
-      throw new ApiError(res.status, parseErrorBody(res.status, data));
+      throw new ApiError(res.status, parseErrorBody(res.status, data), data);
     }
     return data as T;
   }

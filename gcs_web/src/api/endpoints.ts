@@ -16,7 +16,7 @@ import type {
   UiConfig,
   User,
 } from "./types";
-import type { DeliveryCreate } from "../generated/contracts";
+import type { DeliveryCreate, GeoPoint, PageZoneOut, RoutePlanIn, ZoneImportOut, ZoneIn, ZoneOut } from "../generated/contracts";
 import type { CommandAction } from "../lib/commands";
 
 export const endpoints = {
@@ -43,6 +43,17 @@ export const endpoints = {
   /** Delivery points of a QGroundControl .plan or GeoJSON file, read and shape-checked by the GCS. */
   importRoute: (api: Api, kind: "plan" | "geojson", document: unknown) =>
     api.post<RouteCheckOut>(`/api/routes/import/${kind}`, document),
+  /** Validate points against the limits and the zones active now; a 422 lists the legs that meet one. */
+  checkRoute: (api: Api, points: GeoPoint[], vehicleId: number | null) =>
+    api.post<RouteCheckOut>("/api/routes/check", { points, vehicle_id: vehicleId }),
+  planRoute: (api: Api, body: RoutePlanIn) => api.post<RouteCheckOut>("/api/routes/plan", body),
+
+  zones: (api: Api) => api.get<PageZoneOut>("/api/zones", { limit: 500 }),
+  createZone: (api: Api, body: ZoneIn) => api.post<ZoneOut>("/api/zones", body),
+  /** A QGroundControl .plan's fence stored as zones; its mission, if any, comes back as points. */
+  importFence: (api: Api, document: unknown) => api.post<ZoneImportOut>("/api/zones/import/plan", document),
+  fencePlan: "/api/zones/export/plan",
+
   requestSnapshot: (api: Api, vehicleId: number) => api.post<SnapshotRequested>(`/api/vehicles/${vehicleId}/snapshot`),
 
   /** Download links (the browser follows them with the session cookie). */

@@ -3,6 +3,8 @@
  * (drag to move, edit altitudes AMSL, delete) or import a QGroundControl .plan or a
  * GeoJSON line (read by the GCS), and see
  * legs, distance, flight time and battery against the vehicle's limits before saving.
+ * Zones and obstacles lie under the route; a leg the GCS finds in one is drawn red,
+ * "Plan around" asks the GCS for the shortest route clear of them (ui/zonePanel draws zones).
  */
 
 import L from "leaflet";
@@ -25,10 +27,15 @@ import { estimateView, routeLimits } from "../ui/estimateSummary";
 import { createBaseMap } from "../ui/map";
 import { altitudeFieldId, drawPointTable } from "../ui/pointTable";
 import { homeIcon, pointIcon, pointTitle } from "../ui/routeLayer";
+import { legViolations, violatingLegs, type LegViolation } from "../lib/zones";
+import { ZoneLayer } from "../ui/zoneLayer";
+import { ZonePanel } from "../ui/zonePanel";
 import type { Screen } from "../router";
 
 /** Default height of new points above the start pad, m (a safe transit height). */
 const DEFAULT_TRANSIT_HEIGHT_M = 30;
+/** Quiet time after an edit before the route is checked against the zones, ms. */
+const ZONE_CHECK_DELAY_MS = 300;
 
 export class NewDeliveryScreen implements Screen {
   readonly el: HTMLElement;
@@ -60,6 +67,14 @@ export class NewDeliveryScreen implements Screen {
   private readonly errors = h("div", { class: "form-errors", role: "alert" });
   private readonly saveBtn = h("button", { type: "button", class: "btn primary" }, "Save delivery");
   private readonly unsubscribe: (() => void)[] = [];
+  private zoneLayer: ZoneLayer | null = null;
+  private zonePanel: ZonePanel | null = null;
+  private readonly zoneSlot = h("div", {});
+  /** The GCS's zone check of the current route: legs that meet a zone. */
+  private violations: LegViolation[] = [];
+  private checkTimer: ReturnType<typeof setTimeout> | null = null;
+  private checkSeq = 0;
+  private readonly airspace = h("div", { role: "region", "aria-label": "Airspace check" });
 
   constructor(
     private readonly ctx: AppContext,
@@ -73,6 +88,7 @@ export class NewDeliveryScreen implements Screen {
     this.saveBtn.addEventListener("click", () => void this.save());
     const undoBtn = h("button", { type: "button", class: "btn", onclick: () => this.popUndo() }, "Undo");
     const clearBtn = h("button", { type: "button", class: "btn", onclick: () => this.edit(() => []) }, "Clear route");
+    const planBtn = h("button", { type: "button", class: "btn", onclick: () => void this.planAround() }, "Plan around");
     this.el = h(
       "div",
       { class: "split" },
@@ -96,12 +112,14 @@ export class NewDeliveryScreen implements Screen {
           h("div", { class: "field" }, h("label", { for: "nd-tolerance" }, "Drop tolerance (m from the marker)"), this.toleranceInput),
           h("div", { class: "field" }, h("label", { for: "nd-marker" }, "Marker size (m)"), this.markerSizeInput),
         ),
-        h("div", { class: "row" }, undoBtn, clearBtn),
+        this.zoneSlot,
+        h("div", { class: "row" }, undoBtn, clearBtn, planBtn),
         h("table", { class: "points", "aria-label": "Delivery points" },
           h("thead", {}, h("tr", {}, ...["#", "Latitude", "Longitude", "Alt AMSL (m)", "Leg", ""].map((c) => h("th", {}, c)))),
           this.pointsBody,
         ),
         this.summary,
+        this.airspace,
         this.errors,
         this.saveBtn,
       ),
@@ -110,6 +128,10 @@ export class NewDeliveryScreen implements Screen {
 
   mounted(): void {
     this.map = createBaseMap(this.mapEl, this.ctx.config);
+    this.zoneLayer = new ZoneLayer(this.map);
+    this.zonePanel = new ZonePanel(this.ctx, this.zoneLayer, (points) => this.edit(() => points));
+    setChildren(this.zoneSlot, this.zonePanel.el);
+    void this.zonePanel.load().then(() => this.scheduleCheck());
     this.layer.addTo(this.map);
     this.map.on("click", (e: L.LeafletMouseEvent) => this.onMapClick(e));
     this.unsubscribe.push(this.ctx.vehicles.onChange(() => this.fillVehicles()));
@@ -118,6 +140,8 @@ export class NewDeliveryScreen implements Screen {
   }
 
   destroy(): void {
+    if (this.checkTimer !== null) clearTimeout(this.checkTimer);
+    this.zoneLayer?.destroy();
     this.unsubscribe.forEach((u) => u());
     this.map?.remove();
   }
@@ -180,7 +204,7 @@ export class NewDeliveryScreen implements Screen {
   }
 
   private onMapClick(e: L.LeafletMouseEvent): void {
-    if (!this.ctx.canAct) return;
+    if (!this.ctx.canAct || this.zonePanel?.click(e.latlng)) return;
     const p: GeoPoint = { lat: e.latlng.lat, lon: e.latlng.lng, alt_amsl: this.newAltitude() };
     const index = e.originalEvent.shiftKey ? insertionIndex(this.route, p.lat, p.lon) : this.route.length;
     this.edit((r) => addPoint(r, p, index, this.limits.maxPoints));
@@ -195,6 +219,7 @@ export class NewDeliveryScreen implements Screen {
       if (this.undo.length > 100) this.undo.shift();
       this.route = next;
       this.serverIssues.clear();
+      this.violations = []; // they name legs of the old route; the next check redraws them
       if (this.selectedPoint !== null && this.selectedPoint >= next.length) this.selectedPoint = null;
       setChildren(this.errors);
     } catch (err) {
@@ -237,6 +262,47 @@ export class NewDeliveryScreen implements Screen {
     this.drawMap();
     this.drawTable();
     this.drawSummary();
+    this.scheduleCheck();
+  }
+
+  /** Ask the GCS whether the route meets a zone, once edits pause; the newest answer wins. */
+  private scheduleCheck(): void {
+    if (this.checkTimer !== null) clearTimeout(this.checkTimer);
+    this.checkTimer = setTimeout(() => void this.checkZones(), ZONE_CHECK_DELAY_MS);
+  }
+
+  private async checkZones(): Promise<void> {
+    const seq = ++this.checkSeq;
+    let found: LegViolation[] = [];
+    if (this.route.length > 1 && validateRoute(this.route, this.limits).length === 0 && this.zonePanel?.zones.length) {
+      try {
+        await endpoints.checkRoute(this.ctx.api, [...this.route], this.vehicle()?.id ?? null);
+      } catch (err) {
+        if (err instanceof ApiError) found = legViolations(err.body);
+      }
+    }
+    if (seq !== this.checkSeq) return;
+    this.violations = found;
+    this.drawMap();
+    setChildren(this.airspace, ...found.map((v) => h("p", { class: "problem" }, v.message)));
+  }
+
+  private async planAround(): Promise<void> {
+    if (this.route.length < 2) {
+      setChildren(this.errors, "place the start and the destination first");
+      return;
+    }
+    try {
+      const planned = await endpoints.planRoute(this.ctx.api, {
+        start: this.route[0],
+        destination: this.route[this.route.length - 1],
+        cruise_alt_amsl_m: this.newAltitude(),
+        vehicle_id: this.vehicle()?.id ?? null,
+      });
+      this.edit(() => planned.points);
+    } catch (err) {
+      setChildren(this.errors, `Plan around: ${err instanceof Error ? err.message : String(err)}`);
+    }
   }
 
   private drawMap(): void {
@@ -247,6 +313,10 @@ export class NewDeliveryScreen implements Screen {
     if (v) L.marker([v.home.lat, v.home.lon], { icon: homeIcon(), title: `${v.name} home pad`, interactive: false }).addTo(this.layer);
     if (this.route.length > 1) {
       L.polyline(this.route.map((p) => [p.lat, p.lon] as [number, number]), { color: "#1f5fbf", weight: 3, interactive: false }).addTo(this.layer);
+    }
+    for (const leg of violatingLegs(this.violations, this.route.length)) {
+      const ends = [this.route[leg], this.route[leg + 1]].map((p) => [p.lat, p.lon] as [number, number]);
+      L.polyline(ends, { color: "#d32f2f", weight: 5, interactive: false, className: "leg-violation" }).addTo(this.layer);
     }
     this.route.forEach((p, i) => {
       const extra = `${issues.has(i) ? "invalid" : ""} ${this.selectedPoint === i ? "selected" : ""}`;

@@ -1,7 +1,8 @@
 /**
  * The base map every screen uses: tiles from the configured URL when there is one,
  * otherwise (or when tiles fail to load) a plain background with a lat/lon grid.
- * Always a metric scale and a readout of the coordinates under the pointer.
+ * Always a metric scale and a readout of the coordinates under the pointer. The GCS
+ * serves tiles itself from a local MBTiles file when one is configured (offline sites).
  */
 
 import L from "leaflet";
@@ -94,6 +95,12 @@ class CoordinateReadout extends L.Control {
   }
 }
 
+function escapeHtml(text: string): string {
+  const span = document.createElement("span");
+  span.textContent = text;
+  return span.innerHTML;
+}
+
 /** A map centred on `centre` (close in), or the whole world until a screen frames its content. */
 export function createBaseMap(el: HTMLElement, config: UiConfig, centre?: [number, number]): L.Map {
   const tileUrl = config.map_tile_url || null;
@@ -101,7 +108,12 @@ export function createBaseMap(el: HTMLElement, config: UiConfig, centre?: [numbe
   map.setView(centre ?? [0, 0], centre ? 16 : 3);
   const grid = new GridLayer({ tileSize: 256, maxZoom: 21 });
   if (tileUrl) {
-    const tiles = L.tileLayer(tileUrl, { maxZoom: 21, maxNativeZoom: 19 });
+    const tiles = L.tileLayer(tileUrl, {
+      maxZoom: 21,
+      maxNativeZoom: config.map_max_native_zoom,
+      // Leaflet writes attribution as HTML; the MBTiles file's text is shown as text.
+      attribution: escapeHtml(config.map_attribution),
+    });
     // Offline or a wrong URL: fall back to the grid rather than a grey void.
     tiles.once("tileerror", () => {
       el.classList.add("no-tiles");
