@@ -128,6 +128,12 @@ class PreflightSettings(_Section):
     """Pre-flight checks before READY and the drop decision's battery rule."""
 
     min_satellites: int = Field(default=6, ge=0, le=50)
+    start_radius_m: float = Field(
+        default=10.0,
+        gt=0,
+        le=100,
+        description="the vehicle and the autopilot's home must both be this close to dp_1",
+    )
     settle_s: float = Field(
         default=15.0,
         ge=0,

@@ -19,6 +19,8 @@ from .context import Delivery
 
 #: Checks a freshly booted vehicle passes by itself after a while: pre-flight waits for them.
 SETTLING_CHECKS = frozenset({"autopilot_connected", "gps_3d_fix", "home_set"})
+AT_START_POINT = "at_start_point"
+HOME_AT_START_POINT = "home_at_start_point"
 GOOD_FIXES = frozenset({GpsFix.FIX_3D, GpsFix.DGPS, GpsFix.RTK_FLOAT, GpsFix.RTK_FIXED})
 
 
@@ -60,6 +62,12 @@ def _battery_check(
     return Check(name, have is not None and have >= needed, detail)
 
 
+def only_home_elsewhere(decision: Decision) -> bool:
+    """Every check passes but PX4's home: the vehicle stands at dp_1, its home is somewhere else
+    (it armed elsewhere last, or was carried): setting home to dp_1 fixes it."""
+    return [c.name for c in decision.checks if not c.ok] == [HOME_AT_START_POINT]
+
+
 def still_settling(decision: Decision, state: VehicleState) -> bool:
     """A failed check may yet pass by itself: a fresh link's fix and home, the first battery report."""
     failed = {c.name for c in decision.checks if not c.ok}
@@ -83,13 +91,30 @@ def preflight(state: VehicleState, delivery: Delivery, settings: AgentSettings) 
             f"fix {state.gps_fix}, {state.gps_satellites} satellites (need 3D, {p.min_satellites})",
         )
     )
+    start = delivery.home
+    pos = state.position
+    if pos is None:
+        checks.append(Check(AT_START_POINT, False, "no position"))
+    else:
+        offset = distance_m(pos, start)
+        checks.append(
+            Check(
+                AT_START_POINT,
+                offset <= p.start_radius_m,
+                f"vehicle {offset:.1f} m from dp_1 (limit {p.start_radius_m:.0f} m)",
+            )
+        )
     home = state.home
     checks.append(Check("home_set", home is not None, "home set" if home else "no home position"))
     if home is not None:
-        start = delivery.home
+        # A return to launch flies to PX4's home, so it must be the base the delivery starts from.
         offset = distance_m(home, start)
         checks.append(
-            Check("at_start_point", offset <= 10.0, f"{offset:.1f} m from dp_1 (limit 10 m)")
+            Check(
+                HOME_AT_START_POINT,
+                offset <= p.start_radius_m,
+                f"autopilot home {offset:.1f} m from dp_1 (limit {p.start_radius_m:.0f} m)",
+            )
         )
     route_m = mapping.path_length_m(delivery.outbound_items, delivery.home) + mapping.path_length_m(
         delivery.inbound_items, delivery.destination

@@ -23,7 +23,7 @@ from skydrop_contracts.link import AssignDelivery, Command, CommandResult
 
 from ..vehicle.base import VehicleState
 from . import machine
-from .checks import Decision, preflight, still_settling
+from .checks import Decision, only_home_elsewhere, preflight, still_settling
 from .context import Delivery, MissionContext
 from .machine import AIRBORNE, OUTBOUND, TERMINAL, IllegalTransition, Trigger
 from .phases import PHASES, Phase
@@ -210,6 +210,8 @@ class Controller:
         self.ctx.notes.clear()
         self.held_from = None
         decision = await self._preflight_settled(delivery)
+        if only_home_elsewhere(decision):
+            decision = await self._home_to_start(delivery)
         await self._emit(
             EventKind.PREFLIGHT,
             "pre-flight checks passed"
@@ -232,6 +234,13 @@ class Controller:
             items=len(delivery.outbound_items),
         )
         await self.transition(Trigger.ASSIGNED)
+
+    async def _home_to_start(self, delivery: Delivery) -> Decision:
+        """The vehicle is at dp_1 but PX4's home is not: make dp_1 home, then check again."""
+        result = await self.ctx.vehicle.set_home(delivery.home)
+        if not result.ok:
+            await self._emit(EventKind.WARNING, f"home could not be set to dp_1: {result.message}")
+        return preflight(self.ctx.vehicle.state(), delivery, self.ctx.settings)
 
     async def _preflight_settled(self, delivery: Delivery) -> Decision:
         """Pre-flight checks, giving a freshly booted vehicle time to connect, get its fix and set home."""

@@ -191,10 +191,8 @@ class SimVehicle:
         if self.estimate.valid and self.origin is None:
             geo = self.estimated_geo()
             self.origin = LocalProjection.at(geo)
-        if self.estimate.valid and (
-            self.home is None or (self.commander.armed and not self._home_set_at_arming)
-        ):
-            self.set_home_here()
+        if self.estimate.valid:
+            self._update_home()
         ctx = self.context()
         self.commander.update(ctx, on_surface=self.mc.state.on_ground)
         self._record_touchdown()
@@ -210,12 +208,34 @@ class SimVehicle:
         if not self.commander.armed:
             self._home_set_at_arming = False
 
-    def set_home_here(self) -> None:
+    def _update_home(self) -> None:
+        """PX4's commander (HomePosition): home where the estimate first becomes valid, again at
+        arming, and, disarmed on the ground, wherever the vehicle has moved to (more than
+        max(2·eph, 1 m) or max(2·epv, 1.5 m) away); never by itself once set by command."""
+        if self.home is None:
+            self.set_home_here()
+        elif self.commander.armed:
+            if not self._home_set_at_arming:
+                self._home_set_at_arming = True
+                self.set_home_here()
+        elif self.commander.landed and self._moved_from_home(self.home):
+            self.set_home_here()
+
+    def _moved_from_home(self, home: Home) -> bool:
+        n, e, d = self.estimate.position_ned_m
+        horizontal = math.hypot(n - home.north_m, e - home.east_m)
+        vertical = abs(self.world.ground_alt_amsl - d - home.alt_amsl)
+        eph, epv = self.gps_fix.eph_m, self.gps_fix.epv_m
+        return horizontal > max(2.0 * eph, 1.0) or vertical > max(2.0 * epv, 1.5)
+
+    def set_home_here(self, force: bool = False) -> None:
+        """Home at the estimated position; a home set by command stays unless ``force``
+        (MAV_CMD_DO_SET_HOME with "use current")."""
+        if self.home is not None and self.home.manual and not force:
+            return
         n, e, d = self.estimate.position_ned_m
         yaw = quat_to_euler(self.estimate.quaternion)[2]
         self.home = Home(north_m=n, east_m=e, alt_amsl=self.world.ground_alt_amsl - d, yaw_rad=yaw)
-        if self.commander.armed:
-            self._home_set_at_arming = True
 
     def _record_touchdown(self) -> None:
         landed = self.commander.landed

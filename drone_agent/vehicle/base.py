@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from enum import IntEnum, StrEnum
 
 from skydrop_contracts.enums import GpsFix
-from skydrop_contracts.geo import GeoPoint
+from skydrop_contracts.geo import GeoPoint, distance_m
 
 
 class FlightMode(StrEnum):
@@ -102,6 +102,14 @@ class VehicleState:
         return float((north * north + east * east) ** 0.5)
 
 
+def home_within(home: GeoPoint, point: GeoPoint, tolerance_m: float) -> bool:
+    """Whether a reported home is ``point``, horizontally and in altitude."""
+    return (
+        distance_m(home, point) <= tolerance_m
+        and abs(home.alt_amsl - point.alt_amsl) <= tolerance_m
+    )
+
+
 class Vehicle(abc.ABC):
     """An autopilot the agent commands. Every command returns a ``Result``."""
 
@@ -143,6 +151,13 @@ class Vehicle(abc.ABC):
 
     @abc.abstractmethod
     async def return_to_launch(self) -> Result: ...
+
+    @abc.abstractmethod
+    async def set_home(self, point: GeoPoint) -> Result:
+        """Make ``point`` the autopilot's home (where its return to launch goes) and confirm that
+        the home it reports is there. PX4 moves home to wherever it arms (and, disarmed, to where
+        it stands) unless home was set this way, so the agent sets it back to base after arming
+        at the destination."""
 
     @abc.abstractmethod
     async def start_offboard(self) -> Result:

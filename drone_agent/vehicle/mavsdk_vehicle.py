@@ -38,7 +38,7 @@ from mavsdk.plugins.telemetry import FixType
 from skydrop_contracts.enums import GpsFix
 from skydrop_contracts.geo import GeoPoint
 
-from .base import FlightMode, MissionItem, Result, Vehicle, VehicleState
+from .base import FlightMode, MissionItem, Result, Vehicle, VehicleState, home_within
 from .range_finder import RangeFinderReadings
 
 log = structlog.get_logger(__name__)
@@ -55,6 +55,10 @@ UPLOAD_ATTEMPTS = 3
 #: PX4's mission protocol drops a stalled transfer after this long (MAVLINK_MISSION_PROTOCOL_TIMEOUT_DEFAULT).
 PX4_MISSION_TIMEOUT_S = 5.0
 STREAM_RATE_HZ = 10.0
+#: PX4 streams HOME_POSITION slowly (and on change): how long a new home may take to show.
+HOME_CONFIRM_S = 10.0
+#: How close the reported home must come to the requested one (PX4 keeps it as float32 metres).
+HOME_TOLERANCE_M = 0.5
 
 _FIX = {
     FixType.NO_GPS: GpsFix.NONE,
@@ -395,6 +399,24 @@ class MavsdkVehicle(Vehicle):
 
     async def return_to_launch(self) -> Result:
         return await self._call("return to launch", self._action.return_to_launch)
+
+    async def set_home(self, point: GeoPoint) -> Result:
+        sent = await self._call(
+            "set home",
+            lambda: self._action.set_home(False, point.lat, point.lon, point.alt_amsl),
+        )
+        if not sent.ok:
+            return sent
+        loop = asyncio.get_running_loop()
+        deadline = loop.time() + HOME_CONFIRM_S
+        while loop.time() < deadline:
+            home = self._state.home
+            if home is not None and home_within(home, point, HOME_TOLERANCE_M):
+                return Result.success()
+            await asyncio.sleep(0.1)
+        return Result.failure(
+            f"set home: accepted, but the autopilot still reports home at {self._state.home}"
+        )
 
     async def start_offboard(self) -> Result:
         yaw_deg = math.degrees(self._state.heading_rad or 0.0)

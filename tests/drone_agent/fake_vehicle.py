@@ -47,6 +47,8 @@ class FakeVehicle(Vehicle):
         self.surface = surface_alt or (lambda n, e: home.alt_amsl)
         self.n, self.e, self.alt = 0.0, 0.0, home.alt_amsl
         self.home = home
+        #: PX4's manual home (MAV_CMD_DO_SET_HOME with coordinates): arming no longer moves it.
+        self.home_manual = False
         self.mode = FlightMode.HOLD
         self.armed = False
         self.in_air = False
@@ -153,6 +155,8 @@ class FakeVehicle(Vehicle):
             return r
         self.armed = True
         self._landed_at = None
+        if not self.home_manual:  # PX4 sets home where it arms
+            self.home = self.state().position or self.home
         return Result.success()
 
     async def disarm(self) -> Result:
@@ -187,6 +191,12 @@ class FakeVehicle(Vehicle):
         if r := self._refused("return_to_launch"):
             return r
         self._enter(FlightMode.RETURN_TO_LAUNCH)
+        return Result.success()
+
+    async def set_home(self, point: GeoPoint) -> Result:
+        if r := self._refused("set_home"):
+            return r
+        self.home, self.home_manual = point, True
         return Result.success()
 
     async def start_offboard(self) -> Result:
@@ -265,9 +275,10 @@ class FakeVehicle(Vehicle):
         if self.mode is FlightMode.LAND:
             return (self.n, self.e, self.surface(self.n, self.e) - 1.0)
         if self.mode is FlightMode.RETURN_TO_LAUNCH:
-            if math.hypot(self.n, self.e) > 0.3:
-                return (0.0, 0.0, max(self.alt, self.home.alt_amsl + 15.0))
-            return (0.0, 0.0, self.home.alt_amsl - 1.0)
+            hn, he = self.proj.project(self.home.lat, self.home.lon)
+            if math.hypot(self.n - hn, self.e - he) > 0.3:
+                return (hn, he, max(self.alt, self.home.alt_amsl + 15.0))
+            return (hn, he, self.home.alt_amsl - 1.0)
         return None
 
     def _leg_direction(self, index: int) -> tuple[float, float]:

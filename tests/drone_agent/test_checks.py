@@ -6,7 +6,12 @@ from dataclasses import replace
 
 import pytest
 
-from drone_agent.mission.checks import drop_decision, preflight, still_settling
+from drone_agent.mission.checks import (
+    drop_decision,
+    only_home_elsewhere,
+    preflight,
+    still_settling,
+)
 from drone_agent.mission.context import Delivery
 from drone_agent.vehicle.base import VehicleState
 from skydrop_contracts.enums import GpsFix
@@ -43,7 +48,9 @@ def test_preflight_passes_on_a_healthy_vehicle() -> None:
         ({"gps_fix": GpsFix.FIX_2D}, "gps_3d_fix"),
         ({"gps_satellites": 3}, "gps_3d_fix"),
         ({"home": None}, "home_set"),
-        ({"home": offset(50, 0, 72)}, "at_start_point"),
+        ({"home": offset(50, 0, 72)}, "home_at_start_point"),
+        ({"position": offset(50, 0, 72)}, "at_start_point"),
+        ({"position": None}, "at_start_point"),
         ({"battery_pct": 30.0}, "battery"),
         ({"battery_pct": None}, "battery"),
     ],
@@ -52,6 +59,16 @@ def test_preflight_fails_on_each_rule(change: dict[str, object], check: str) -> 
     d = preflight(replace(READY, **change), DELIVERY, SETTINGS)  # type: ignore[arg-type]
     assert not d.go and failed(d) == {check}
     assert any(check in line for line in d.failed())
+
+
+def test_the_vehicle_on_dp_1_with_its_home_elsewhere_fails_only_on_home() -> None:
+    """Back from a delivery on a PX4 that made the roof its home: the vehicle stands on dp_1,
+    its home does not, and only the home check says so (the agent can set it right)."""
+    d = preflight(replace(READY, home=DESTINATION), DELIVERY, SETTINGS)
+    assert failed(d) == {"home_at_start_point"} and only_home_elsewhere(d)
+    away = preflight(replace(READY, position=DESTINATION, home=DESTINATION), DELIVERY, SETTINGS)
+    assert failed(away) == {"at_start_point", "home_at_start_point"}
+    assert not only_home_elsewhere(away)
 
 
 def test_preflight_refuses_a_parcel_above_the_payload() -> None:

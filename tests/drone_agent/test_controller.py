@@ -123,6 +123,58 @@ async def test_return_home_brings_the_parcel_back(flight: Flight) -> None:
     assert final.body["parcel_released"] is False
 
 
+async def test_home_is_set_back_to_dp_1_after_arming_on_the_roof(flight: Flight) -> None:
+    """PX4 makes the roof its home when it arms there: the agent sets dp_1 back, after the
+    arming and before the return mission starts."""
+    await fly_to(flight, S.RETURNING)
+    calls = flight.vehicle.calls
+    arm_on_roof = len(calls) - 1 - calls[::-1].index("arm")
+    assert calls.index("set_home", arm_on_roof) < calls.index("start_mission", arm_on_roof)
+    assert distance_m(flight.vehicle.state().home, HOME) < 0.01  # type: ignore[arg-type]
+
+
+async def test_return_home_on_the_return_leg_lands_at_dp_1(flight: Flight) -> None:
+    await fly_to(flight, S.RETURNING)
+    assert (await flight.command(A.RETURN_HOME)).ok
+    await flight.wait_state(S.COMPLETED)
+    assert distance_m(flight.vehicle.state().position, HOME) < 0.5  # type: ignore[arg-type]
+
+
+async def test_a_failsafe_return_on_the_return_leg_lands_at_dp_1(flight: Flight) -> None:
+    """PX4's own return to launch (a datalink or battery failsafe) goes to its home: dp_1."""
+    await fly_to(flight, S.RETURNING)
+    flight.vehicle.set_mode_externally(FlightMode.RETURN_TO_LAUNCH)
+    await flight.wait_state(S.HOLD)
+    for _ in range(400):
+        st = flight.vehicle.state()
+        if not st.in_air and not st.armed:
+            break
+        await asyncio.sleep(0.05)
+    assert distance_m(flight.vehicle.state().position, HOME) < 0.5  # type: ignore[arg-type]
+
+
+async def test_two_deliveries_back_to_back_without_a_reboot(flight: Flight) -> None:
+    await fly_to(flight, S.COMPLETED)
+    await flight.assign(assignment(delivery_id=8))
+    await flight.wait_state(S.READY)
+    [_, second] = await flight.bodies(K.PREFLIGHT)
+    assert second["go"], second
+    assert (await flight.command(A.START, delivery_id=8)).ok
+    await flight.wait_state(S.COMPLETED)
+    assert distance_m(flight.vehicle.state().position, HOME) < 0.5  # type: ignore[arg-type]
+
+
+async def test_a_stale_home_on_dp_1_is_set_to_dp_1_before_ready(flight: Flight) -> None:
+    """The autopilot still has the roof as home (it armed there last, the agent was not
+    around to set it back): standing on dp_1, the agent makes dp_1 home and goes on."""
+    flight.vehicle.home = DESTINATION
+    await flight.assign()
+    await flight.wait_state(S.READY)
+    [body] = await flight.bodies(K.PREFLIGHT)
+    assert body["go"], body
+    assert distance_m(flight.vehicle.state().home, HOME) < 0.01  # type: ignore[arg-type]
+
+
 async def test_abort_in_the_air_hands_over_to_return_to_launch(flight: Flight) -> None:
     await fly_to(flight, S.ENROUTE)
     assert (await flight.command(A.ABORT)).ok

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import asyncio
+import contextlib
+from collections.abc import AsyncIterator
 from typing import Any
 
 from pymavlink import mavutil
@@ -17,6 +19,7 @@ from .conftest import (
     launch,
     nav_state_reached,
     settled_drift_m,
+    story,
     truth,
 )
 
@@ -107,43 +110,62 @@ async def test_hold_resume_return_home_and_land_now(system: System, gcs: Gcs) ->
     assert [c["action"] for c in ended["commands"]] == ["start", "land"]
 
 
-async def test_mode_change_from_a_second_mavlink_client_makes_the_agent_yield(
-    system: System, gcs: Gcs
-) -> None:
-    """Also against an external autopilot, whose GCS link the observer holds: the pilot sends there."""
-    drone = await launch(system, gcs, "drone-1", external_ok=True)
+@contextlib.asynccontextmanager
+async def pilot_link(drone: Drone) -> AsyncIterator[Any]:
+    """A second MAVLink client on the autopilot's GCS link (a pilot, a second GCS). On an
+    external autopilot the observer holds that link: the pilot sends there."""
     observer = drone.autopilot.observer
     if observer is not None:
         # Only the observer's thread receives on its link: once it has seen a heartbeat, the
         # connection knows its target.
         await asyncio.to_thread(observer.view)
-        pilot = observer.connection
-    else:
-        assert drone.autopilot.gcs_port is not None
-        pilot = mavutil.mavlink_connection(
-            f"udpin:127.0.0.1:{drone.autopilot.gcs_port}", source_system=250, source_component=190
-        )
-        await asyncio.to_thread(pilot.wait_heartbeat, timeout=10)
+        yield observer.connection
+        return
+    assert drone.autopilot.gcs_port is not None
+    pilot = mavutil.mavlink_connection(
+        f"udpin:127.0.0.1:{drone.autopilot.gcs_port}", source_system=250, source_component=190
+    )
     try:
+        await asyncio.to_thread(pilot.wait_heartbeat, timeout=10)
+        yield pilot
+    finally:
+        pilot.close()
+
+
+def send_rtl(pilot: Any) -> None:
+    """PX4 custom mode AUTO.RTL, as a pilot (or, to the agent alike, a failsafe) switches to it."""
+    pilot.mav.command_long_send(
+        pilot.target_system, 1, mavutil.mavlink.MAV_CMD_DO_SET_MODE, 0,
+        mavutil.mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, PX4_MAIN_AUTO, PX4_AUTO_RTL, 0, 0, 0, 0,
+    )  # fmt: skip
+
+
+async def landed_by_rtl(drone: Drone) -> dict[str, Any]:
+    """The autopilot's return to launch, left alone, down to the ground; the truth there. From
+    the return on: an external autopilot's heartbeat on its GCS link comes at 1 Hz."""
+    t = await nav_state_reached(drone, "AUTO_RTL")
+    modes = set()
+    while not t["on_ground"]:
+        modes.add(t["nav_state"])
+        await asyncio.sleep(0.1)
+        t = await truth(drone.autopilot)
+    assert modes <= {"AUTO_RTL", "AUTO_LAND"}, modes
+    return t
+
+
+async def test_mode_change_from_a_second_mavlink_client_makes_the_agent_yield(
+    system: System, gcs: Gcs
+) -> None:
+    """Also against an external autopilot, whose GCS link the observer holds."""
+    drone = await launch(system, gcs, "drone-1", external_ok=True)
+    async with pilot_link(drone) as pilot:
         delivery, home = await enroute(gcs, drone)
-        # A second GCS (or a pilot) sends the vehicle home: PX4 custom mode AUTO.RTL.
-        pilot.mav.command_long_send(
-            pilot.target_system, 1, mavutil.mavlink.MAV_CMD_DO_SET_MODE, 0,
-            mavutil.mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, PX4_MAIN_AUTO, PX4_AUTO_RTL, 0, 0, 0, 0,
-        )  # fmt: skip
+        send_rtl(pilot)
         held = await gcs.wait_agent_state(delivery["id"], "hold", 20, drone.processes)
         [change] = [e for e in held["events"] if e["kind"] == "external_mode_change"]
         assert change["body"]["flight_mode"] == "RETURN_TO_LAUNCH"
-
         # The agent does not fight it: the autopilot stays in its return until it has landed at home.
-        # From the return on (an external autopilot's heartbeat on its GCS link comes at 1 Hz).
-        t = await nav_state_reached(drone, "AUTO_RTL")
-        modes = set()
-        while not t["on_ground"]:
-            modes.add(t["nav_state"])
-            await asyncio.sleep(0.1)
-            t = await truth(drone.autopilot)
-        assert modes <= {"AUTO_RTL", "AUTO_LAND"}, modes
+        t = await landed_by_rtl(drone)
         assert horizontal(t["position_ned_m"], home) < 3.0
         ended = await gcs.wait_delivery(
             delivery["id"],
@@ -153,6 +175,47 @@ async def test_mode_change_from_a_second_mavlink_client_makes_the_agent_yield(
             drone.processes,
         )
         assert ended["parcel"]["status"] != "delivered"
-    finally:
-        if observer is None:
-            pilot.close()
+
+
+async def returning(gcs: Gcs, drone: Drone) -> tuple[dict[str, Any], list[float]]:
+    """A delivery started from where the vehicle stands, dropped on the roof and a little way
+    along the return leg; and where it took off (dp_1)."""
+    home = (await truth(drone.autopilot))["position_ned_m"]
+    delivery = await gcs.plan_delivery(drone.vehicle.id, delivery_route())
+    await gcs.start(delivery["id"])
+    await gcs.wait_agent_state(delivery["id"], "returning", FLIGHT_TIMEOUT_S, drone.processes)
+    roof = (await truth(drone.autopilot))["position_ned_m"]
+    assert await moved(drone, roof, ALONG_M, 60), "it never left the roof"
+    return delivery, home
+
+
+async def test_home_stays_the_base_for_back_to_back_deliveries(system: System, gcs: Gcs) -> None:
+    """PX4 makes home where it arms, the roof on the way back: the agent sets dp_1 back. So on
+    the return leg the operator's return home and a return the autopilot makes by itself (here
+    a second client's, as a datalink or battery failsafe would) both land at dp_1, and the
+    next delivery starts from there without an autopilot reboot."""
+    drone = await launch(system, gcs, "drone-1", external_ok=True)
+    first, home = await returning(gcs, drone)
+    await gcs.command(first["id"], "return_home")
+    done = await gcs.wait_delivery(
+        first["id"],
+        lambda d: d["status"] in ("completed", "returned", "aborted", "failed"),
+        "the recalled return",
+        FLIGHT_TIMEOUT_S,
+        drone.processes,
+    )
+    assert (done["status"], done["parcel"]["status"]) == ("completed", "delivered"), story(done)
+    at_base = await on_the_ground(drone)
+    assert horizontal(at_base["position_ned_m"], home) < 3.0, at_base
+
+    async with pilot_link(drone) as pilot:
+        second, _ = await returning(gcs, drone)
+        checks = [
+            e["body"]
+            for e in (await gcs.delivery(second["id"]))["events"]
+            if e["kind"] == "preflight"
+        ]
+        assert checks and all(c["go"] for c in checks), checks
+        send_rtl(pilot)
+        t = await landed_by_rtl(drone)
+        assert horizontal(t["position_ned_m"], home) < 3.0, t

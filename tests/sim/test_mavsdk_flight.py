@@ -211,3 +211,49 @@ async def test_offboard_needs_a_stream_and_fails_safe_when_it_stops() -> None:
             "HEARTBEAT", lambda m: m.get_srcComponent() == 1 and m.custom_mode == posctl, timeout=15
         )
         assert any("no offboard" in m.text for m in sim.gcs.of_type("STATUSTEXT"))
+
+
+def _metres(a: object, b: object) -> float:
+    """Horizontal distance of two MAVSDK positions (home or position), metres."""
+    return (
+        math.hypot(
+            a.latitude_deg - b.latitude_deg,  # type: ignore[attr-defined]
+            (a.longitude_deg - b.longitude_deg) * math.cos(math.radians(b.latitude_deg)),  # type: ignore[attr-defined]
+        )
+        * 111_320
+    )
+
+
+async def test_home_follows_px4s_rules_and_a_home_set_by_command_stays() -> None:
+    """PX4 moves home to where a disarmed vehicle stands and to where it arms; a home set by
+    MAV_CMD_DO_SET_HOME with coordinates stays through later arming, and RTL goes there."""
+    with sim_process() as sim:
+        async with mavsdk_system(sim.api_url) as system:
+            tel, action = TelemetryAsync(system), ActionAsync(system)
+            await wait_healthy(tel)
+            base = await first(tel.subscribe_home())
+            await action.set_takeoff_altitude(6.0)
+            await action.arm()
+            await action.takeoff()
+            await wait_altitude(tel, 5.5, within_s=30)
+            await action.goto_location(
+                base.latitude_deg + 0.0004, base.longitude_deg, base.absolute_altitude_m + 6.0, NAN
+            )
+            await first(tel.subscribe_position(), 40, lambda p: _metres(p, base) > 43)
+            await action.land()
+            await wait_disarmed(tel, within_s=60)
+            away = await first(tel.subscribe_home(), 10, lambda h: _metres(h, base) > 40)
+            assert _metres(away, await first(tel.subscribe_position())) < 1.5  # home came along
+
+            await action.set_home(
+                False, base.latitude_deg, base.longitude_deg, base.absolute_altitude_m
+            )
+            await first(tel.subscribe_home(), 10, lambda h: _metres(h, base) < 0.1)
+            await action.arm()
+            await action.takeoff()
+            await wait_altitude(tel, 5.5, within_s=30)
+            home = await first(tel.subscribe_home())
+            assert _metres(home, base) < 0.1  # arming did not move a home set by command
+            await action.return_to_launch()
+            await wait_disarmed(tel, within_s=90)
+            assert _metres(await first(tel.subscribe_position()), base) < 3.0

@@ -13,6 +13,8 @@ import asyncio
 import math
 from collections.abc import Sequence
 
+import structlog
+
 from skydrop_contracts.enums import AgentState, EventKind
 from skydrop_contracts.geo import distance_m
 
@@ -20,6 +22,8 @@ from ...vehicle.base import FlightMode, MissionItem, NavCommand, VehicleState
 from ..context import MissionContext
 from ..machine import Trigger
 from .base import Phase
+
+log = structlog.get_logger(__name__)
 
 MISSION_MODES = frozenset({FlightMode.MISSION, FlightMode.TAKEOFF})
 HOLD_MODES = frozenset({FlightMode.HOLD})
@@ -91,7 +95,11 @@ class _TakeoffBase(_MissionPhase):
                 result = await vehicle.arm()
             if not result.ok:
                 return await self.failed("arm", result)
+        await self._armed()
         return await self._start()
+
+    async def _armed(self) -> None:
+        """Armed at the take-off point, before the mission starts."""
 
     async def update(self) -> Trigger | None:
         await self._report_progress()
@@ -242,6 +250,27 @@ class ReturnTakeoffPhase(_TakeoffBase):
                 items=len(self.items()),
             )
         return await self._arm_and_start()
+
+    async def _armed(self) -> None:
+        """PX4 made the roof its home when it armed (and when it stood there disarmed): set home
+        back to dp_1, so that a return to launch on the way back, the operator's or a failsafe's,
+        goes to base and not to the customer's roof. PX4 keeps a home set by command through later
+        arming, so the next delivery from dp_1 starts with home at dp_1 as well."""
+        home = self.ctx.require_delivery().home
+        result = await self.ctx.vehicle.set_home(home)
+        for _ in range(self.ctx.settings.flight.arm_retries):
+            if result.ok:
+                break
+            await asyncio.sleep(self.ctx.settings.flight.arm_retry_s)
+            result = await self.ctx.vehicle.set_home(home)
+        if result.ok:
+            log.info("home set back to dp_1", lat=home.lat, lon=home.lon, alt_amsl=home.alt_amsl)
+        else:
+            await self.ctx.emit(
+                EventKind.WARNING,
+                "home could not be set back to dp_1: a return to launch would go to the "
+                f"destination ({result.message})",
+            )
 
 
 class ReturningPhase(EnroutePhase):

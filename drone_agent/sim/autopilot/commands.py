@@ -150,13 +150,16 @@ def _dispatch(vehicle: SimVehicle, cmd: Command) -> int | list[Ack] | None:  # n
         return vehicle.gripper.command(vehicle.time_s, action, cmd.source)
     if c == mav.MAV_CMD_DO_SET_HOME:
         if p[0] > 0.5:
-            vehicle.set_home_here()
+            vehicle.set_home_here(force=True)
             return ACCEPTED
         lat, lon = cmd.lat_lon()
         if not all(math.isfinite(v) for v in (lat, lon, p[6])):
             return DENIED
+        if vehicle.origin is None:
+            return REJECTED  # PX4: no global local-position reference yet
         n, e = ctx.ne_of(lat, lon)
-        vehicle.home = Home(n, e, p[6], math.radians(p[3]) if math.isfinite(p[3]) else 0.0)
+        yaw = math.radians(p[3]) if math.isfinite(p[3]) else 0.0
+        vehicle.home = Home(n, e, p[6], yaw, manual=True)
         return ACCEPTED
     if c == mav.MAV_CMD_DO_FLIGHTTERMINATION:
         if p[0] > 0.5 and commander.armed:

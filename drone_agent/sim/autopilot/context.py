@@ -37,6 +37,8 @@ class Home:
     east_m: float
     alt_amsl: float
     yaw_rad: float
+    #: Set by MAV_CMD_DO_SET_HOME with coordinates: PX4 then no longer moves home by itself.
+    manual: bool = False
 
 
 @dataclass(frozen=True)
