@@ -84,8 +84,8 @@ def zones_from_plan(
         if not isinstance(corners, list):
             raise ZoneError(f'{label}: "polygon" must be a list of [lat, lon]')
         vertices = [_lat_lon(c, f"{label} vertex {i}") for i, c in enumerate(corners, start=1)]
-        geometry = {"type": "polygon", "vertices": vertices}
-        found.append((label, zone_in({**band, **_kind(item, label), "geometry": geometry}, label)))
+        polygon = {"type": "polygon", "vertices": vertices}
+        found.append((label, zone_in({**band, **_kind(item, label), "geometry": polygon}, label)))
     for number, item in enumerate(_list(fence, "circles"), start=1):
         label = f"fence circle {number}"
         item = _keys(item, _CIRCLE_KEYS, label)
@@ -95,12 +95,14 @@ def zones_from_plan(
         radius = _number(circle["radius"], f"{label} radius")
         if radius <= 0:
             raise ZoneError(f"{label}: the radius must be above 0 m, got {radius:g}")
-        geometry = {
+        circle_geometry: dict[str, Any] = {
             "type": "circle",
             "center": _lat_lon(circle["center"], f"{label} centre"),
             "radius_m": radius,
         }
-        found.append((label, zone_in({**band, **_kind(item, label), "geometry": geometry}, label)))
+        found.append(
+            (label, zone_in({**band, **_kind(item, label), "geometry": circle_geometry}, label))
+        )
     return found
 
 

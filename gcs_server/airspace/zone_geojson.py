@@ -46,6 +46,8 @@ def _geometry(geometry: Any, properties: dict[str, Any], label: str) -> dict[str
     if not isinstance(geometry, dict):
         raise ZoneError(f"{label}: no geometry")
     kind, coords = geometry.get("type"), geometry.get("coordinates")
+    if not isinstance(coords, list):
+        raise ZoneError(f"{label}: {kind} without a coordinates list")
     try:
         if kind == "Polygon":
             if len(coords) != 1:

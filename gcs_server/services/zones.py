@@ -5,6 +5,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 from datetime import datetime
+from typing import TypeVar
 
 from sqlalchemy import Select, or_, select
 from sqlalchemy.ext.asyncio import AsyncSession
@@ -18,6 +19,8 @@ from . import audit
 from .audit import Actor
 from .paging import paginate
 
+T = TypeVar("T")
+
 
 @dataclass(frozen=True, slots=True)
 class ZoneFilter:
@@ -27,9 +30,7 @@ class ZoneFilter:
     active_to: datetime | None = None
 
 
-def _where_active(
-    query: Select[tuple[Zone]], start: datetime | None, end: datetime | None
-) -> Select[tuple[Zone]]:
+def _where_active(query: Select[T], start: datetime | None, end: datetime | None) -> Select[T]:
     if end is not None:
         query = query.where(or_(Zone.active_from.is_(None), Zone.active_from <= end))
     if start is not None:
