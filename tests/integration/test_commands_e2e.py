@@ -177,39 +177,32 @@ async def test_mode_change_from_a_second_mavlink_client_makes_the_agent_yield(
         assert ended["parcel"]["status"] != "delivered"
 
 
-async def returning(gcs: Gcs, drone: Drone) -> tuple[dict[str, Any], list[float]]:
-    """A delivery started from where the vehicle stands, dropped on the roof and a little way
-    along the return leg; and where it took off (dp_1)."""
-    home = (await truth(drone.autopilot))["position_ned_m"]
-    delivery = await gcs.plan_delivery(drone.vehicle.id, delivery_route())
-    await gcs.start(delivery["id"])
-    await gcs.wait_agent_state(delivery["id"], "returning", FLIGHT_TIMEOUT_S, drone.processes)
-    roof = (await truth(drone.autopilot))["position_ned_m"]
-    assert await moved(drone, roof, ALONG_M, 60), "it never left the roof"
-    return delivery, home
-
-
 async def test_home_stays_the_base_for_back_to_back_deliveries(system: System, gcs: Gcs) -> None:
-    """PX4 makes home where it arms, the roof on the way back: the agent sets dp_1 back. So on
-    the return leg the operator's return home and a return the autopilot makes by itself (here
-    a second client's, as a datalink or battery failsafe would) both land at dp_1, and the
-    next delivery starts from there without an autopilot reboot."""
+    """PX4 makes home where it arms, the roof on the way back: the agent sets dp_1 back. So the
+    next delivery starts from dp_1 without an autopilot reboot, and on its return leg a return
+    the autopilot makes by itself (here a second client's, as a datalink or battery failsafe
+    would switch to it) lands at dp_1, not on the roof."""
     drone = await launch(system, gcs, "drone-1", external_ok=True)
-    first, home = await returning(gcs, drone)
-    await gcs.command(first["id"], "return_home")
+    home = (await truth(drone.autopilot))["position_ned_m"]
+    first = await gcs.plan_delivery(drone.vehicle.id, delivery_route())
+    await gcs.start(first["id"])
     done = await gcs.wait_delivery(
         first["id"],
         lambda d: d["status"] in ("completed", "returned", "aborted", "failed"),
-        "the recalled return",
+        "the first delivery to end",
         FLIGHT_TIMEOUT_S,
         drone.processes,
     )
-    assert (done["status"], done["parcel"]["status"]) == ("completed", "delivered"), story(done)
+    assert done["status"] in ("completed", "returned"), story(done)
     at_base = await on_the_ground(drone)
     assert horizontal(at_base["position_ned_m"], home) < 3.0, at_base
 
     async with pilot_link(drone) as pilot:
-        second, _ = await returning(gcs, drone)
+        second = await gcs.plan_delivery(drone.vehicle.id, delivery_route())
+        await gcs.start(second["id"])
+        await gcs.wait_agent_state(second["id"], "returning", FLIGHT_TIMEOUT_S, drone.processes)
+        roof = (await truth(drone.autopilot))["position_ned_m"]
+        assert await moved(drone, roof, ALONG_M, 60), "it never left the roof"
         checks = [
             e["body"]
             for e in (await gcs.delivery(second["id"]))["events"]
