@@ -27,7 +27,7 @@ import asyncio
 import contextlib
 import math
 import time
-from collections import deque
+from collections import Counter, deque
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -102,6 +102,8 @@ class LandingRun:
         self.started_at = clock()
         self.frames = 0
         self.frames_detected = 0
+        #: Detected frames by the test that made the frame's best detection (``Detection.source``).
+        self.fixes_by_detector: Counter[str] = Counter()
         self.first_detection_height_m: float | None = None
         #: The marker's distance from the vehicle at the latest touchdown step (the lander's view).
         self.touchdown_offset_m: float | None = None
@@ -223,6 +225,11 @@ class LandingRun:
             )
         if step.detected:
             self.frames_detected += 1
+            if pending is not None and pending.detections:
+                best = pending.detections[0]
+                self.fixes_by_detector[
+                    getattr(best, "source", "") or self.camera.detector.name
+                ] += 1
             if self.first_detection_height_m is None and step.height_m is not None:
                 self.first_detection_height_m = step.height_m
         if step.estimate_ned_m is not None and step.height_m is not None:
@@ -272,6 +279,7 @@ class LandingRun:
             if self.frame_period_s is None
             else round(self.frame_period_s, 3),
             "frames_detected": self.frames_detected,
+            "fixes_by_detector": dict(self.fixes_by_detector),
             "detection_rate": round(self.frames_detected / self.frames, 3) if self.frames else None,
             "first_detection_height_m": None
             if self.first_detection_height_m is None

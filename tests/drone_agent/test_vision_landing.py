@@ -164,6 +164,8 @@ async def test_lands_on_the_marker_by_vision_at_the_destination_and_at_home(rig:
     assert result["method"] == "vision" and result["detector"] == "projector"
     assert result["target_error_m"] < 0.2 and result["estimate_from_point_m"] > 1.5
     assert result["frames_detected"] > 0 and result["paper_rmse_m"] is not None
+    # Every fix is counted under the detector that made it (the projector's detections name none).
+    assert result["fixes_by_detector"] == {"projector": result["frames_detected"]}
     decision = (await flight.bodies(K.DROP_DECISION))[0]
     assert decision["go"] is True  # within the default 0.5 m of the estimate
     # dp_1 has a marker too: the home landing is a vision landing as well, without Figure 7 events.
