@@ -257,3 +257,50 @@ async def test_home_follows_px4s_rules_and_a_home_set_by_command_stays() -> None
             await action.return_to_launch()
             await wait_disarmed(tel, within_s=90)
             assert _metres(await first(tel.subscribe_position()), base) < 3.0
+
+
+async def test_a_mission_flown_to_its_end_in_the_air_leaves_for_loiter() -> None:
+    """PX4's commander: AUTO.MISSION finished in the air -> AUTO.LOITER, holding at the end."""
+    with sim_process() as sim:
+        async with mavsdk_system(sim.api_url) as system:
+            tel, action, mission = (
+                TelemetryAsync(system),
+                ActionAsync(system),
+                MissionRawAsync(system),
+            )
+            await wait_healthy(tel)
+            home = await first(tel.subscribe_home())
+            alt = home.absolute_altitude_m + 8.0
+            lat = home.latitude_deg + 0.0002
+            await mission.upload_mission(
+                [
+                    item(
+                        0,
+                        mav.MAV_CMD_NAV_TAKEOFF,
+                        mav.MAV_FRAME_GLOBAL_INT,
+                        home.latitude_deg,
+                        home.longitude_deg,
+                        alt,
+                    ),
+                    item(
+                        1,
+                        mav.MAV_CMD_NAV_WAYPOINT,
+                        mav.MAV_FRAME_GLOBAL_INT,
+                        lat,
+                        home.longitude_deg,
+                        alt,
+                    ),
+                ]  # fmt: skip
+            )
+            await action.arm()
+            await mission.start_mission()
+            await first(tel.subscribe_flight_mode(), 10, lambda m: m == FlightMode.MISSION)
+            await first(tel.subscribe_flight_mode(), 60, lambda m: m == FlightMode.HOLD)
+        loiter = NavState.AUTO_LOITER.custom_mode
+        beat = sim.gcs.wait_for(
+            "HEARTBEAT", lambda m: m.get_srcComponent() == 1 and m.custom_mode == loiter, timeout=5
+        )
+        assert beat is not None
+        assert any("Mission finished, loitering" in m.text for m in sim.gcs.of_type("STATUSTEXT"))
+        t = sim.truth()
+        assert not t["on_ground"]

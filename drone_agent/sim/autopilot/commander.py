@@ -19,6 +19,7 @@ Behaviour (PX4 1.15 ``Commander.cpp``, ``UserModeIntention``, checked on SITL):
 * Offboard loss: no setpoint for COM_OF_LOSS_T while in Offboard ->
   COM_OBL_RC_ACT (0 Position, 1 Altitude, 2 Manual, 3 Return, 4 Land, 5 Hold,
   6 Terminate, 7 Disarm).
+* A mission flown to its end in the air switches to AUTO.LOITER, as PX4's commander does.
 * Battery: warnings at BAT_LOW_THR / BAT_CRIT_THR; COM_LOW_BAT_ACT 2 lands at
   critical, 3 returns at critical and lands at BAT_EMERGEN_THR.
 """
@@ -183,6 +184,14 @@ class Commander:
         elif not self.ever_took_off and ctx.time_s - self._armed_at_s >= p["COM_DISARM_PRFLT"] > 0:
             self.disarm(ctx, reason="auto preflight disarming")
         elif self.nav_state is NavState.AUTO_TAKEOFF and self.nav.takeoff_done:
+            self.set_mode(NavState.AUTO_LOITER, ctx, user=True)
+        elif (
+            self.nav_state is NavState.AUTO_MISSION
+            and not self.landed
+            and self.nav.mission.finished
+        ):
+            # PX4's commander: a mission flown to its end in the air leaves AUTO.MISSION for
+            # AUTO.LOITER (the operator's intention changes with it).
             self.set_mode(NavState.AUTO_LOITER, ctx, user=True)
         elif (
             self.nav_state is NavState.OFFBOARD
