@@ -7,20 +7,28 @@ onnxruntime on one thread, NMS, the verifier, centre refinement, and the
 candidates of a frame without a detection) and the geolocation of the best
 detection are timed, overall and per band of height: close up (1–3 m, the
 landing's last metres) the pad's box is largest and its crops cost the most.
-OpenCV is limited to one thread too. Target: the SSD at ≥ 30 FPS, the camera's
-rate, so no frame is dropped.
+OpenCV is limited to one thread too. The peer measured in the same run is OpenCV's
+ArUco detection on the same frames (``cv2.aruco.ArucoDetector``, DICT_4X4_50,
+default parameters): the detectors take turns frame by frame, so a machine that
+slows down under other load slows all of them alike, and the ratio
+``ssd_over_aruco`` holds where the absolute rate moves. Targets: the SSD at ≥ 30 FPS
+(the camera's rate, so no frame is dropped) in every height band, and ≥ 0.6× ArUco.
 
     .venv/bin/python -m benchmarks.vision_bench [--frames 150] [--model M] [--verifier V]
 
-Prints a table and ends with one JSON line (``ssd_fps``, ``classical_fps``, and
-``ssd_fps_by_height``: the SSD's rate in each band, whose least must reach the target too).
+Prints the CPU and a table and ends with one JSON line (``ssd_fps``, ``classical_fps``,
+``aruco_fps``, ``ssd_over_aruco``, and ``ssd_fps_by_height``: the SSD's rate in each band,
+whose least must reach the target too).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import platform
 import time
+from collections.abc import Callable
+from pathlib import Path
 
 import cv2
 import numpy as np
@@ -60,25 +68,54 @@ def by_height(times: np.ndarray, heights: np.ndarray) -> dict[str, float]:
     }
 
 
-def time_detector(
-    detector: Detector, images: list[np.ndarray], calibration: CameraCalibration
-) -> list[float]:
+def cpu_name() -> str:
+    """The CPU's model name (Linux), else what ``platform`` says."""
+    info = Path("/proc/cpuinfo")
+    if info.exists():
+        for line in info.read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    return platform.processor() or platform.machine()
+
+
+def geolocated(detector: Detector, calibration: CameraCalibration) -> Callable[[np.ndarray], None]:
+    """Detection as the agent runs it, and the geolocation of the best detection."""
     R = rotation_from_rpy(0.05, -0.03, 0.4)  # noqa: N806
     position = np.array([0.0, 0.0, -10.0])
-    detector.sight(images[0])  # warm-up (session and allocations)
-    times = []
-    with Progress(len(images), detector.name) as bar:
+
+    def run(image: np.ndarray) -> None:
+        detections = detector.sight(image).detections
+        if detections:
+            try:
+                marker_ned(calibration, detections[0].center_px, position, R, 9.8)
+            except GeolocationError:
+                pass
+
+    return run
+
+
+def aruco() -> Callable[[np.ndarray], None]:
+    """OpenCV's ArUco marker detection, default parameters, DICT_4X4_50."""
+    dictionary = cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_4X4_50)
+    detector = cv2.aruco.ArucoDetector(dictionary, cv2.aruco.DetectorParameters())
+    return lambda image: detector.detectMarkers(image) and None
+
+
+def time_in_turns(
+    runs: dict[str, Callable[[np.ndarray], None]], images: list[np.ndarray]
+) -> dict[str, np.ndarray]:
+    """Seconds per frame of each, the runs taking turns on every frame."""
+    for run in runs.values():
+        run(images[0])  # warm-up (sessions and allocations)
+    times: dict[str, list[float]] = {name: [] for name in runs}
+    with Progress(len(images), "+".join(runs)) as bar:
         for image in images:
-            t = time.perf_counter()
-            detections = detector.sight(image).detections
-            if detections:
-                try:
-                    marker_ned(calibration, detections[0].center_px, position, R, 9.8)
-                except GeolocationError:
-                    pass
-            times.append(time.perf_counter() - t)
+            for name, run in runs.items():
+                t = time.perf_counter()
+                run(image)
+                times[name].append(time.perf_counter() - t)
             bar.update()
-    return times
+    return {name: np.array(t) for name, t in times.items()}
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -92,12 +129,16 @@ def main(argv: list[str] | None = None) -> None:
     cv2.setNumThreads(1)
     calibration = CameraCalibration.load()
     images, heights = frames(max(3, args.frames), args.seed)
+    runs = {
+        "ssd": geolocated(
+            make_detector("ssd", threads=1, lens=calibration.model, **ssd_model_options(args)),
+            calibration,
+        ),
+        "classical": geolocated(make_detector("classical", lens=calibration.model), calibration),
+        "aruco": aruco(),
+    }
     results = {}
-    for name, options in (
-        ("ssd", {"threads": 1, "lens": calibration.model, **ssd_model_options(args)}),
-        ("classical", {"lens": calibration.model}),
-    ):
-        times = np.array(time_detector(make_detector(name, **options), images, calibration))
+    for name, times in time_in_turns(runs, images).items():
         results[name] = {
             "fps": round(len(times) / float(times.sum()), 1),
             "median_ms": round(float(np.median(times)) * 1000, 2),
@@ -105,6 +146,11 @@ def main(argv: list[str] | None = None) -> None:
             "by_height": by_height(times, heights),
         }
     bands = list(results["ssd"]["by_height"])
+    ratio = {
+        b: round(results["ssd"]["by_height"][b] / results["aruco"]["by_height"][b], 3)
+        for b in bands
+    }
+    print(f"CPU: {cpu_name()}")
     print(
         f"{'detector':>10} {'FPS':>7} {'median ms':>10} {'p95 ms':>8} "
         + "".join(f"{'FPS ' + b:>13}" for b in bands)
@@ -116,14 +162,22 @@ def main(argv: list[str] | None = None) -> None:
             + "".join(f"{r['by_height'][b]:>13.1f}" for b in bands)
         )
     print(
+        f"{'ssd/aruco':>10} {results['ssd']['fps'] / results['aruco']['fps']:>7.3f} {'':>10} {'':>8} "
+        + "".join(f"{ratio[b]:>13.3f}" for b in bands)
+    )
+    print(
         json.dumps(
             {
                 "ssd_fps": results["ssd"]["fps"],
                 "classical_fps": results["classical"]["fps"],
+                "aruco_fps": results["aruco"]["fps"],
+                "ssd_over_aruco": round(results["ssd"]["fps"] / results["aruco"]["fps"], 3),
+                "ssd_over_aruco_by_height": ratio,
                 "ssd_median_ms": results["ssd"]["median_ms"],
                 "classical_median_ms": results["classical"]["median_ms"],
                 "ssd_fps_by_height": results["ssd"]["by_height"],
                 "frames": len(images),
+                "cpu": cpu_name(),
             }
         )
     )

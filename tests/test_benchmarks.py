@@ -56,6 +56,10 @@ def test_vision_bench() -> None:
     assert bands and set(bands) <= {"1-3 m", "3-6 m", "6-10 m", "10-15 m"}
     # The overall rate is the bands' weighted harmonic mean: within their range.
     assert min(bands.values()) * 0.999 <= r["ssd_fps"] <= max(bands.values()) * 1.001
+    # ArUco ran on the same frames, in turn with the SSD: the ratio is the two rates'.
+    assert r["aruco_fps"] > 0
+    assert r["ssd_over_aruco"] == pytest.approx(r["ssd_fps"] / r["aruco_fps"], rel=0.01)
+    assert set(r["ssd_over_aruco_by_height"]) == set(bands)
 
 
 def test_sim_bench() -> None:

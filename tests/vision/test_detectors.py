@@ -21,6 +21,7 @@ from drone_agent.vision.detectors.ssd import (
     MAX_CANDIDATES,
     REFINE_MAX_SIDE_PX,
     SsdDetector,
+    classical_h_near,
 )
 from drone_agent.vision.fisheye import CameraCalibration, rotation_from_rpy
 
@@ -125,8 +126,14 @@ def test_a_frame_with_detections_has_no_candidates(
 def test_a_pad_the_second_stage_does_not_confirm_is_a_candidate(
     renderer: CameraRenderer, world: World
 ) -> None:
-    """With a threshold nothing reaches, the network's box on the pad comes back as a candidate."""
-    strict = SsdDetector(threads=1, lens=CameraCalibration.load().model, score_threshold=0.99999)
+    """With a threshold nothing reaches, the network's box on the pad comes back as a candidate
+    (without the classical second opinion, which confirms this clean H at 1.0)."""
+    strict = SsdDetector(
+        threads=1,
+        lens=CameraCalibration.load().model,
+        score_threshold=0.99999,
+        second_opinion=False,
+    )
     image, proj = _view(renderer, world, *VIEWS[1])
     sighting = strict.sight(image)
     assert sighting.detections == [] and 1 <= len(sighting.candidates) <= MAX_CANDIDATES
@@ -211,3 +218,24 @@ def test_runtime_never_imports_torch() -> None:
         "assert 'torch' not in sys.modules\n"
     )
     subprocess.run([sys.executable, "-c", code], check=True, timeout=120)
+
+
+def test_the_second_opinion_finds_an_upright_h_centred_on_a_proposal() -> None:
+    gray = _drawn(H_OUTLINE, np.array([[2.0, 0.0], [0.0, 2.0]]))  # 84 x 120 px, on (150, 150)
+    score, center, outline = classical_h_near(gray, np.array([70.0, 70.0, 230.0, 230.0]))
+    assert score >= 0.9 and math.dist(center, (150, 150)) < 1.5
+    assert outline[:, 1].min() == pytest.approx(90.0, abs=2.0)  # in frame pixels
+    # A proposal off the H (its centre 60 px away) or on a sheared T gets no second opinion.
+    assert classical_h_near(gray, np.array([150.0, 110.0, 270.0, 270.0])) is None
+    t = np.array([[0, 0], [42, 0], [42, 11], [26, 11], [26, 60], [16, 60], [16, 11], [0, 11]])
+    t_gray = _drawn(t.astype(float), np.array([[2.0, 0.0], [0.0, 2.0]]))
+    assert classical_h_near(t_gray, np.array([70.0, 70.0, 230.0, 230.0])) is None
+
+
+def test_each_detection_names_the_test_that_made_it(
+    ssd: SsdDetector, renderer: CameraRenderer, world: World
+) -> None:
+    image, _ = _view(renderer, world, *VIEWS[1])
+    assert {d.source for d in ssd.detect(image)} == {"ssd"}  # the verifier confirmed it
+    classical = make_detector("classical", lens=renderer.calibration.model)
+    assert {d.source for d in classical.detect(image)} == {"classical"}

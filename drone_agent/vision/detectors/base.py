@@ -29,6 +29,9 @@ class Detection:
     #: The H's outline (N, 2), frame pixels, when ``center_px`` is its area centroid: geolocation
     #: takes the centroid again on the ground plane, where a tilted view does not bias it.
     outline_px: np.ndarray | None = field(default=None, compare=False, repr=False)
+    #: Which test made the detection: ``ssd`` (network and verifier), ``ssd+classical`` (the
+    #: classical H test where an SSD proposal was unsure), ``classical``. The lander reports it.
+    source: str = field(default="", compare=False)
 
 
 @dataclass(frozen=True, slots=True)

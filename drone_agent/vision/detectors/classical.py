@@ -312,6 +312,12 @@ class ClassicalDetector(Detector):
                 undistorted_centroid(b.outline_px, self.lens) if self.lens is not None else None
             ) or b.center_px
             out.append(
-                Detection(box_px=box, center_px=center, score=b.score, outline_px=b.outline_px)
+                Detection(
+                    box_px=box,
+                    center_px=center,
+                    score=b.score,
+                    outline_px=b.outline_px,
+                    source="classical",
+                )
             )
         return out

@@ -17,6 +17,15 @@ some designs close up: a bare H with a border at 2–5 m, seen and tracked from
 higher up), centred where the network puts the centre: the lander only asks
 whether one is near its estimate, and the H fit would cost a frame without a
 detection a fifth more time.
+Where no verified box reaches the operating point (``SCORE_THRESHOLD``), the
+classical H test gives a second opinion (``second_opinion``) on the network's
+``SECOND_OPINION_TOP`` best proposals: an H it fits upright (its template IoU
+score ≥ ``SECOND_OPINION_SCORE``) centred on a proposal is a detection
+(``source="ssd+classical"``). Two tests that fail differently must both
+agree: on real photographs the verifier, trained on renders, doubts real pads
+(``drone_agent/vision/MODEL.md``, "On real photographs"), and the classical test
+alone fits H's in lettering and circuit boards, but an H shape where the network
+also proposes a pad is rare in clutter.
 ``verifier_path=None`` scores with the network alone. Model files carry
 their ``.json`` metadata (anchors, input, crops); see ``drone_agent/vision/MODEL.md``.
 """
@@ -51,6 +60,13 @@ PRE_NMS_TOP = 200  # anchors that go into non-maximum suppression, best first
 CANDIDATE_SCORE = 0.3
 REFINE_MAX_SIDE_PX = 160.0  # a larger pad box is shrunk to this before the H fit
 MAX_CANDIDATES = 2
+SECOND_OPINION_TOP = 3
+# The least classical H score that counts, chosen for the renders' false detections: 0.5 finds
+# most on the real-photo proxy (realset/px4_pads, centre recall 0.21 -> 0.37 at precision 0.98)
+# but passes 5 look-alikes in 1000 rendered frames without a pad (target <= 1); 0.8 keeps the
+# renders at 1 (that of the SSD alone) and gains 0.21 -> 0.25 there (held-out seed 0).
+SECOND_OPINION_SCORE = 0.8
+SECOND_OPINION_PROPOSAL = 0.05  # the least network score of a proposal the H test looks at
 
 
 class SsdDetector(Detector):
@@ -68,6 +84,7 @@ class SsdDetector(Detector):
         no_h_shape_factor: float = NO_H_SHAPE_FACTOR,
         verifier_path: str | Path | None = DEFAULT_VERIFIER_PATH,
         verify_top: int = 20,
+        second_opinion: bool = True,
     ) -> None:
         path = Path(model_path)
         if not path.exists():
@@ -103,6 +120,7 @@ class SsdDetector(Detector):
         # far pads the SSD ranks 11th-20th are pads to it too (held-out AP 0.909 -> 0.924 for
         # ~0.6 ms a crop; 30 or 50 find no more).
         self.verify_top = verify_top
+        self.second_opinion = second_opinion
 
     def raw(self, image_bgr: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Network outputs for a frame: logits (N,) and regressions (N, 6)."""
@@ -188,17 +206,67 @@ class SsdDetector(Detector):
         center = (float(center_px[0]), float(center_px[1]))
         refined = refine_center(gray, box, center, self.lens) if gray is not None else None
         if refined is None:
-            return Detection(box_px=box, center_px=center, score=score)
-        return Detection(box_px=box, center_px=refined[0], score=score, outline_px=refined[1])
+            return Detection(box_px=box, center_px=center, score=score, source="ssd")
+        return Detection(
+            box_px=box, center_px=refined[0], score=score, outline_px=refined[1], source="ssd"
+        )
 
     def detect(self, image_bgr: np.ndarray) -> list[Detection]:
-        return self.operate(self.verified(image_bgr), self.no_h_shape_factor, self.score_threshold)
+        return self._detect(image_bgr, *self._propose(image_bgr))
+
+    def _detect(
+        self,
+        image_bgr: np.ndarray,
+        boxes_px: np.ndarray,
+        centers_px: np.ndarray,
+        scores: np.ndarray,
+    ) -> list[Detection]:
+        verified = self._verify(image_bgr, boxes_px, centers_px, scores)
+        detections = self.operate(verified, self.no_h_shape_factor, self.score_threshold)
+        if self.second_opinion and not any(d.score >= SCORE_THRESHOLD for d in detections):
+            agreed = self._second_opinion(image_bgr, boxes_px, scores)
+            agreed = [d for d in agreed if d.score >= self.score_threshold]
+            if agreed:
+                kept = [d for d in detections if all(_apart(d, a) for a in agreed)]
+                detections = sorted(agreed + kept, key=lambda d: -d.score)
+        return detections[: self.max_detections]
+
+    def _second_opinion(
+        self, image_bgr: np.ndarray, boxes_px: np.ndarray, scores: np.ndarray
+    ) -> list[Detection]:
+        """Classical H's on the best proposals' crops, on the SSD's score scale: a classical
+        score of ``SECOND_OPINION_SCORE`` counts as the operating point, 1.0 as 1.0."""
+        gray = cv2.cvtColor(image_bgr, cv2.COLOR_BGR2GRAY)
+        h, w = gray.shape
+        out: list[Detection] = []
+        for box, p in zip(boxes_px[:SECOND_OPINION_TOP], scores, strict=False):
+            if p < SECOND_OPINION_PROPOSAL:
+                break  # best first
+            found = classical_h_near(gray, box)
+            if found is None or found[0] < SECOND_OPINION_SCORE:
+                continue
+            c, center, outline = found
+            score = SCORE_THRESHOLD + (1.0 - SCORE_THRESHOLD) * (c - SECOND_OPINION_SCORE) / (
+                1.0 - SECOND_OPINION_SCORE
+            )
+            if self.lens is not None:
+                center = undistorted_centroid(outline, self.lens) or center
+            x0, y0, x1, y1 = (float(v) for v in box)
+            d = Detection(
+                box_px=(max(0.0, x0), max(0.0, y0), min(w - 1.0, x1), min(h - 1.0, y1)),
+                center_px=center,
+                score=float(score),
+                outline_px=outline,
+                source="ssd+classical",
+            )
+            if all(_apart(d, k) for k in out):
+                out.append(d)
+        return out
 
     def sight(self, image_bgr: np.ndarray) -> Sighting:
         """The detections; with none, the network's best boxes as candidates (its own scores)."""
         boxes_px, centers_px, scores = self._propose(image_bgr)
-        verified = self._verify(image_bgr, boxes_px, centers_px, scores)
-        detections = self.operate(verified, self.no_h_shape_factor, self.score_threshold)
+        detections = self._detect(image_bgr, boxes_px, centers_px, scores)
         if detections:
             return Sighting(detections)
         h, w = image_bgr.shape[:2]
@@ -220,6 +288,40 @@ class SsdDetector(Detector):
         ]
         out = sorted((d for d in out if d.score >= threshold), key=lambda d: -d.score)
         return _suppress(out, self.nms_iou)[: self.max_detections]
+
+
+def _apart(a: Detection, b: Detection) -> bool:
+    """Two detections of different pads: centres further apart than a fifth of the larger box."""
+    side = max(a.box_px[2] - a.box_px[0], a.box_px[3] - a.box_px[1], b.box_px[2] - b.box_px[0])
+    return math.dist(a.center_px, b.center_px) > 0.2 * side
+
+
+def classical_h_near(
+    gray: np.ndarray, box: np.ndarray
+) -> tuple[float, tuple[float, float], np.ndarray] | None:
+    """The best upright-fitted H (score, centroid, outline in frame pixels) centred within a
+    quarter of a proposal box's side of its centre, searched on the box with a margin, or None."""
+    x0, y0, x1, y1 = (float(v) for v in box)
+    side = max(x1 - x0, y1 - y0, 8.0)
+    m = 0.3 * side
+    h, w = gray.shape
+    cx0, cy0 = max(0, int(x0 - m)), max(0, int(y0 - m))
+    cx1, cy1 = min(w, int(math.ceil(x1 + m))), min(h, int(math.ceil(y1 + m)))
+    if cx1 - cx0 < 16 or cy1 - cy0 < 16:
+        return None
+    crop = gray[cy0:cy1, cx0:cx1]
+    up = 2.0 if side < 60 else min(1.0, REFINE_MAX_SIDE_PX / side)
+    if up != 1.0:
+        area = cv2.INTER_AREA if up < 1.0 else cv2.INTER_LINEAR
+        crop = cv2.resize(crop, None, fx=up, fy=up, interpolation=area)
+    guess = (((x0 + x1) / 2 - cx0 + 0.5) * up - 0.5, ((y0 + y1) / 2 - cy0 + 0.5) * up - 0.5)
+    near = (guess[0], guess[1], 0.25 * side * up)
+    blobs = find_h(crop, min_side_px=0.15 * side * up, near=near)
+    if not blobs:
+        return None
+    b = blobs[0]  # best first
+    center = ((b.center_px[0] + 0.5) / up - 0.5 + cx0, (b.center_px[1] + 0.5) / up - 0.5 + cy0)
+    return b.score, center, (b.outline_px + 0.5) / up - 0.5 + (cx0, cy0)
 
 
 def _suppress(detections: list[Detection], iou: float) -> list[Detection]:
