@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import time
 
 import pytest
 from mavsdk.asyncio import Autopilot
@@ -11,6 +12,7 @@ from mavsdk.asyncio.plugins.param.param import ParamAsync
 from mavsdk.asyncio.plugins.telemetry.telemetry import TelemetryAsync
 from mavsdk.plugins.action import ActionError, ActionResult
 from mavsdk.plugins.telemetry import FixType, FlightMode, LandedState
+from pymavlink import mavutil
 from pymavlink.dialects.v20 import common as mav
 
 from drone_agent.sim.autopilot.modes import NavState
@@ -151,3 +153,42 @@ async def test_offboard_switch_while_disarmed_is_accepted_as_px4_does(sim: SimHa
         sim.gcs.command(mav.MAV_CMD_DO_SET_MODE, mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 4, 3).result
         == mav.MAV_RESULT_ACCEPTED
     )
+
+
+def test_the_api_link_streams_what_px4s_onboard_link_streams() -> None:
+    """Besides what MAVSDK reads, PX4 sends the estimator's health, raw IMU and pressure,
+    odometry, the controllers' targets, motor outputs, Remote ID, TIMESYNC and PING by default
+    on its onboard (API) link: a client meets them on the simulator as on PX4."""
+    with sim_process() as sim:
+        port = int(sim.api_url.rsplit(":", 1)[1])
+        link = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=245)
+        try:
+            seen: dict[str, object] = {}
+            deadline = time.monotonic() + 20.0
+            while time.monotonic() < deadline and not PX4_ONBOARD_EXTRAS <= set(seen):
+                msg = link.recv_match(blocking=True, timeout=1.0)
+                if msg is not None and msg.get_srcSystem() == 1:
+                    seen.setdefault(msg.get_type(), msg)
+        finally:
+            link.close()
+    assert PX4_ONBOARD_EXTRAS <= set(seen), PX4_ONBOARD_EXTRAS - set(seen)
+    imu = seen["HIGHRES_IMU"]
+    assert imu.zacc == pytest.approx(-9.81, abs=0.3)  # type: ignore[attr-defined]  # at rest: gravity
+    assert seen["SERVO_OUTPUT_RAW"].servo1_raw == 900  # type: ignore[attr-defined]  # disarmed
+    assert 900 < seen["SCALED_PRESSURE"].press_abs < 1013.25  # type: ignore[attr-defined]
+    assert seen["TIMESYNC"].tc1 == 0  # type: ignore[attr-defined]  # PX4's own request
+
+
+PX4_ONBOARD_EXTRAS = {
+    "ATTITUDE_TARGET",
+    "ESTIMATOR_STATUS",
+    "HIGHRES_IMU",
+    "ODOMETRY",
+    "OPEN_DRONE_ID_LOCATION",
+    "OPEN_DRONE_ID_SYSTEM",
+    "PING",
+    "SCALED_PRESSURE",
+    "SERVO_OUTPUT_RAW",
+    "TIMESYNC",
+    "VIBRATION",
+}

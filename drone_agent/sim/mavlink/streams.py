@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING
 from pymavlink.dialects.v20 import common as mav
 
 from drone_agent.sim.autopilot.context import SetpointKind
+from drone_agent.sim.mavlink import status_streams
 from drone_agent.sim.rotation import quat_to_euler
 
 if TYPE_CHECKING:
@@ -39,6 +40,7 @@ ONBOARD_RATES_HZ = {
     "SYS_STATUS": 5.0,
     "SYSTEM_TIME": 1.0,
     "VFR_HUD": 10.0,
+    **status_streams.RATES_HZ,
 }
 NORMAL_RATES_HZ = {
     "ALTITUDE": 1.0,
@@ -314,6 +316,7 @@ BUILDERS: dict[str, Builder] = {
     "ALTITUDE": altitude,
     "VFR_HUD": vfr_hud,
     "SYSTEM_TIME": system_time,
+    **status_streams.BUILDERS,
 }
 NAMES_BY_ID = {getattr(mav, f"MAVLINK_MSG_ID_{name}"): name for name in BUILDERS}
 
