@@ -303,17 +303,10 @@ def classical_h_near(
     quarter of a proposal box's side of its centre, searched on the box with a margin, or None."""
     x0, y0, x1, y1 = (float(v) for v in box)
     side = max(x1 - x0, y1 - y0, 8.0)
-    m = 0.3 * side
-    h, w = gray.shape
-    cx0, cy0 = max(0, int(x0 - m)), max(0, int(y0 - m))
-    cx1, cy1 = min(w, int(math.ceil(x1 + m))), min(h, int(math.ceil(y1 + m)))
-    if cx1 - cx0 < 16 or cy1 - cy0 < 16:
+    cut = _scaled_crop(gray, (x0, y0, x1, y1), 0.3, 16)
+    if cut is None:
         return None
-    crop = gray[cy0:cy1, cx0:cx1]
-    up = 2.0 if side < 60 else min(1.0, REFINE_MAX_SIDE_PX / side)
-    if up != 1.0:
-        area = cv2.INTER_AREA if up < 1.0 else cv2.INTER_LINEAR
-        crop = cv2.resize(crop, None, fx=up, fy=up, interpolation=area)
+    crop, cx0, cy0, up = cut
     guess = (((x0 + x1) / 2 - cx0 + 0.5) * up - 0.5, ((y0 + y1) / 2 - cy0 + 0.5) * up - 0.5)
     near = (guess[0], guess[1], 0.25 * side * up)
     blobs = find_h(crop, min_side_px=0.15 * side * up, near=near)
@@ -322,6 +315,30 @@ def classical_h_near(
     b = blobs[0]  # best first
     center = ((b.center_px[0] + 0.5) / up - 0.5 + cx0, (b.center_px[1] + 0.5) / up - 0.5 + cy0)
     return b.score, center, (b.outline_px + 0.5) / up - 0.5 + (cx0, cy0)
+
+
+def _scaled_crop(
+    gray: np.ndarray, box: tuple[float, float, float, float], margin: float, least_px: int
+) -> tuple[np.ndarray, int, int, float] | None:
+    """A box's crop with ``margin`` × its side around it, scaled for the H fit: the crop, its
+    origin in the frame and the scale; None when under ``least_px`` on a side."""
+    x0, y0, x1, y1 = box
+    side = max(x1 - x0, y1 - y0, 8.0)
+    m = margin * side
+    h, w = gray.shape
+    cx0, cy0 = max(0, int(x0 - m)), max(0, int(y0 - m))
+    cx1, cy1 = min(w, int(math.ceil(x1 + m))), min(h, int(math.ceil(y1 + m)))
+    if cx1 - cx0 < least_px or cy1 - cy0 < least_px:
+        return None
+    crop = gray[cy0:cy1, cx0:cx1]
+    # Upsample small pads so the H's strokes survive thresholding; shrink large ones to where
+    # find_h's finest level already sees the H whole (its adaptive threshold's 31-px window
+    # fails inside a close pad's wide strokes, so the full-resolution levels only cost time).
+    up = 2.0 if side < 60 else min(1.0, REFINE_MAX_SIDE_PX / side)
+    if up != 1.0:  # given fx and fy, OpenCV maps coordinates by exactly these factors
+        area = cv2.INTER_AREA if up < 1.0 else cv2.INTER_LINEAR
+        crop = cv2.resize(crop, None, fx=up, fy=up, interpolation=area)
+    return crop, cx0, cy0, up
 
 
 def _suppress(detections: list[Detection], iou: float) -> list[Detection]:
@@ -346,20 +363,10 @@ def refine_center(
     outline (N, 2) in the frame's pixels, or None."""
     x0, y0, x1, y1 = box
     side = max(x1 - x0, y1 - y0, 8.0)
-    m = 0.15 * side
-    h, w = gray.shape
-    cx0, cy0 = max(0, int(x0 - m)), max(0, int(y0 - m))
-    cx1, cy1 = min(w, int(math.ceil(x1 + m))), min(h, int(math.ceil(y1 + m)))
-    if cx1 - cx0 < 8 or cy1 - cy0 < 8:
+    cut = _scaled_crop(gray, box, 0.15, 8)
+    if cut is None:
         return None
-    crop = gray[cy0:cy1, cx0:cx1]
-    # Upsample small pads so the H's strokes survive thresholding; shrink large ones to where
-    # find_h's finest level already sees the H whole (its adaptive threshold's 31-px window
-    # fails inside a close pad's wide strokes, so the full-resolution levels only cost time).
-    up = 2.0 if side < 60 else min(1.0, REFINE_MAX_SIDE_PX / side)
-    if up != 1.0:  # given fx and fy, OpenCV maps coordinates by exactly these factors
-        area = cv2.INTER_AREA if up < 1.0 else cv2.INTER_LINEAR
-        crop = cv2.resize(crop, None, fx=up, fy=up, interpolation=area)
+    crop, cx0, cy0, up = cut
     best: tuple[float, tuple[float, float], np.ndarray] | None = None
     # Centroids further than 0.35 side from the guess are dropped below; the search stops at
     # 0.5 side, which leaves room for the undistorted centroid's shift.
