@@ -14,6 +14,8 @@ A world file (TOML or YAML, ``worlds/default.toml``) holds the geometry
     gps_fix = true
     [camera]             # CameraSettings (+ CameraEffects fields under [camera.effects])
     enabled = true
+    [obstacle_sensor]    # ObstacleSensorConfig: the forward distance sensor
+    fov_deg = 60.0
 
 Flags win over the file; ``PX4_SIM_SPEED_FACTOR`` (as PX4 SITL reads it) sets
 the speed factor when no flag does. Ports follow PX4 SITL's instance scheme
@@ -30,6 +32,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from drone_agent.sim.battery import BatteryConfig
 from drone_agent.sim.camera import CameraEffects
+from drone_agent.sim.obstacles import ObstacleSensorConfig
 from drone_agent.sim.physics import AirframeConfig
 from drone_agent.sim.sensors import NoiseConfig
 from drone_agent.sim.vehicle import VehicleSetup
@@ -96,6 +99,7 @@ class SimSettings(BaseModel):
     wind: WindConfig = Field(default_factory=WindConfig)
     noise: NoiseConfig = Field(default_factory=NoiseConfig)
     camera: CameraSettings = Field(default_factory=CameraSettings)
+    obstacle_sensor: ObstacleSensorConfig = Field(default_factory=ObstacleSensorConfig)
     link: LinkSettings = Field(default_factory=LinkSettings)
     params: dict[str, float] = Field(default_factory=dict)
     truth_port: int | None = Field(
@@ -120,6 +124,7 @@ class SimSettings(BaseModel):
             start_yaw_deg=self.start_yaw_deg,
             health_checks_s=self.health_checks_s,
             params=params,
+            obstacle_sensor=self.obstacle_sensor,
         )
 
 
@@ -138,7 +143,7 @@ def settings_from_file(path: Path, overrides: dict[str, Any]) -> SimSettings:
         if key in vehicle:
             fields[key] = vehicle.pop(key)
     fields.update(airframe=vehicle, battery=battery)
-    for section in ("wind", "noise", "camera"):
+    for section in ("wind", "noise", "camera", "obstacle_sensor"):
         if section in data:
             fields[section] = data[section]
     merged = _deep_merge(fields, overrides)

@@ -25,11 +25,13 @@ from dataclasses import dataclass, field
 from drone_agent.sim.autopilot.commander import Commander
 from drone_agent.sim.autopilot.commands import Command, handle_command
 from drone_agent.sim.autopilot.context import FlightContext, Home
+from drone_agent.sim.autopilot.geofence import Geofence
 from drone_agent.sim.autopilot.gripper import Ack, Gripper
 from drone_agent.sim.autopilot.mission import MissionStore
 from drone_agent.sim.autopilot.navigator import Navigator
 from drone_agent.sim.autopilot.params import ParamTable
 from drone_agent.sim.battery import Battery, BatteryConfig
+from drone_agent.sim.obstacles import ObstacleSensorConfig, scan, solids
 from drone_agent.sim.physics import AirframeConfig, ControlLimits, Multicopter
 from drone_agent.sim.rotation import Vec3, quat_to_euler
 from drone_agent.sim.sensors import (
@@ -60,6 +62,7 @@ class VehicleSetup:
     start_yaw_deg: float = 0.0
     health_checks_s: float = 10.0  # PX4 refuses to arm until its checks pass (EKF converged)
     params: dict[str, float] = field(default_factory=dict)  # PX4 parameter overrides
+    obstacle_sensor: ObstacleSensorConfig = field(default_factory=ObstacleSensorConfig)
 
 
 class SimVehicle:
@@ -91,6 +94,8 @@ class SimVehicle:
         self.commander = Commander(
             self.params, self.nav, self.store, self.say, setup.health_checks_s
         )
+        self.geofence = Geofence(self.params, world.projection, self.say)
+        self._solids = solids(world)
         self.home: Home | None = None
         self.origin: LocalProjection | None = None  # the EKF origin
         self._origin_world: Vec3 = (0.0, 0.0, 0.0)
@@ -195,6 +200,7 @@ class SimVehicle:
             self._update_home()
         ctx = self.context()
         self.commander.update(ctx, on_surface=self.mc.state.on_ground)
+        self.geofence.update(self.context(), self.commander, self.nav)
         self._record_touchdown()
         if self.params.version != self._limits_version:
             self.mc.limits = ControlLimits.from_params(self.params.as_dict())
@@ -257,6 +263,15 @@ class SimVehicle:
         )
         self.mc.payload_kg = 0.0
 
+    def obstacle_scan_cm(self) -> list[int] | None:
+        """The forward distance sensor's 72 sectors now (from the true pose); None: no sensor."""
+        cfg = self.setup.obstacle_sensor
+        if not cfg.enabled:
+            return None
+        s = self.mc.state
+        n, e, d = s.position_ned_m
+        return scan(cfg, self._solids, n, e, self.world.ground_alt_amsl - d, s.euler_rad[2])
+
     # ----------------------------------------------------------------- truth
 
     def truth(self) -> dict[str, object]:
@@ -294,4 +309,20 @@ class SimVehicle:
             "markers": markers,
             "touchdowns": list(self.touchdowns),
             "releases": list(self.releases),
+            "obstacles": [
+                {
+                    "name": o.name,
+                    "shape": o.shape,
+                    "north_m": o.north_m,
+                    "east_m": o.east_m,
+                    "top_alt_amsl": o.top_alt_amsl,
+                    "distance_m": o.horizontal_distance_m(*s.position_ned_m[:2]),
+                }
+                for o in self.world.obstacles
+            ],
+            "geofence": {
+                "areas": len(self.geofence.areas),
+                "breached": self.geofence.breached,
+                "breaches": list(self.geofence.breaches),
+            },
         }

@@ -1,4 +1,5 @@
-"""The simulated world: flat ground, box buildings with flat roofs, landing markers.
+"""The simulated world: flat ground, box buildings with flat roofs, landing markers, and
+obstacles no map shows (``obstacles.py``: masts, trees, cranes as cylinders and boxes).
 
 Geometry is given in WGS-84 (what an operator plans routes with) and served in
 the local NED frame about the world origin (the home pad), with PX4's local
@@ -28,6 +29,14 @@ World file (TOML or YAML; ``worlds/default.toml``)::
     size_m = 1.5
     design = "h_square"
 
+    [[obstacles]]       # not in the GCS's map; see obstacles.py
+    name = "mast"
+    shape = "cylinder"
+    lat = ...
+    lon = ...
+    radius_m = 1.0
+    height_m = 45.0
+
 Other sections (``[vehicle]``, ``[wind]``, ``[noise]``, ``[camera]``...) belong
 to the simulator's settings and are ignored here.
 """
@@ -42,6 +51,7 @@ from typing import Any
 
 import yaml
 
+from drone_agent.sim.obstacles import Obstacle, obstacle_from_dict
 from skydrop_contracts.geo import GeoPoint, LocalProjection
 
 DEFAULT_WORLD_PATH = Path(__file__).with_name("worlds") / "default.toml"
@@ -98,6 +108,7 @@ class World:
     origin: GeoPoint  # the home pad, on the ground
     buildings: tuple[Building, ...] = ()
     markers: tuple[Marker, ...] = ()
+    obstacles: tuple[Obstacle, ...] = ()
     projection: LocalProjection = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -165,9 +176,20 @@ class World:
                         design=str(m.get("design", "h_square")),
                     )
                 )
+            obstacles = [
+                obstacle_from_dict(
+                    o, proj.project(float(o["lat"]), float(o["lon"])), origin.alt_amsl
+                )
+                for o in data.get("obstacles", []) or []
+            ]
         except (KeyError, TypeError, ValueError) as exc:
             raise ValueError(f"invalid world: {exc}") from exc
-        return cls(origin=origin, buildings=tuple(buildings), markers=tuple(markers))
+        return cls(
+            origin=origin,
+            buildings=tuple(buildings),
+            markers=tuple(markers),
+            obstacles=tuple(obstacles),
+        )
 
     @classmethod
     def load(cls, path: str | Path = DEFAULT_WORLD_PATH) -> World:

@@ -71,6 +71,9 @@ PX4_PARAMS: tuple[ParamDef, ...] = (
     _f("COM_SPOOLUP_TIME", 1.0),
     _i("COM_TAKEOFF_ACT", 0),
     _i("GF_ACTION", 2),
+    _f("GF_MAX_HOR_DIST", 0.0),
+    _f("GF_MAX_VER_DIST", 0.0),
+    _i("GF_SOURCE", 0),
     _i("MAV_COMP_ID", 1),
     _i("MAV_SYS_ID", 1),
     _i("MAV_TYPE", 13),  # MAV_TYPE_HEXAROTOR

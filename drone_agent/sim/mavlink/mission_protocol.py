@@ -7,7 +7,9 @@ error and the stored mission stays as it was. COUNT 0 or MISSION_CLEAR_ALL
 clears. Download: MISSION_REQUEST_LIST -> MISSION_COUNT, MISSION_REQUEST(_INT)
 -> MISSION_ITEM_INT, ending with the client's MISSION_ACK. MISSION_SET_CURRENT
 moves the current item. Geofence and rally transfers are stored and served
-back the same way (the simulator does not enforce them).
+back the same way; a fence is checked item by item as PX4 does and, once complete, becomes
+the vehicle's geofence (``autopilot.geofence``). Fence and rally transfers hold at most
+PX4's dataman capacity (64 and 32 items).
 
 ``tick`` sends MISSION_CURRENT on change and at 1 Hz, and MISSION_ITEM_REACHED
 on change and again at 1 Hz up to 10 times (PX4 repeats it; a client may miss one).
@@ -19,6 +21,8 @@ from typing import TYPE_CHECKING
 
 from pymavlink.dialects.v20 import common as mav
 
+from drone_agent.sim.autopilot.geofence import MAX_ITEMS as STORED_MAX_ITEMS
+from drone_agent.sim.autopilot.geofence import check_fence_item
 from drone_agent.sim.autopilot.mission import MissionItem, check_item
 
 if TYPE_CHECKING:
@@ -35,10 +39,7 @@ class MissionProtocol:
     def __init__(self, vehicle: SimVehicle, link: MavlinkLink) -> None:
         self.v = vehicle
         self.link = link
-        self.other_types: dict[int, list[MissionItem]] = {
-            mav.MAV_MISSION_TYPE_FENCE: [],
-            mav.MAV_MISSION_TYPE_RALLY: [],
-        }
+        self.other_types: dict[int, list[MissionItem]] = {mav.MAV_MISSION_TYPE_RALLY: []}
         self._state = "idle"
         self._type = mav.MAV_MISSION_TYPE_MISSION
         self._partner = (0, 0)
@@ -64,6 +65,8 @@ class MissionProtocol:
     def _stored(self, mission_type: int) -> list[MissionItem]:
         if mission_type == mav.MAV_MISSION_TYPE_MISSION:
             return list(self.v.store.items)
+        if mission_type == mav.MAV_MISSION_TYPE_FENCE:
+            return list(self.v.geofence.items)
         return self.other_types.get(mission_type, [])
 
     # ----------------------------------------------------------------- incoming
@@ -122,7 +125,7 @@ class MissionProtocol:
         ):
             self._ack(mav.MAV_MISSION_INVALID)
             return
-        if msg.count > MAX_ITEMS:
+        if msg.count > STORED_MAX_ITEMS.get(msg.mission_type, MAX_ITEMS):
             self._ack(mav.MAV_MISSION_NO_SPACE)
             return
         if msg.count == 0:
@@ -169,18 +172,23 @@ class MissionProtocol:
             mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
         )
         params = (float(msg.param1), float(msg.param2), float(msg.param3), float(msg.param4))
-        result, item = check_item(
-            msg.seq,
-            msg.frame,
-            msg.command,
-            params,
-            msg.x,
-            msg.y,
-            float(msg.z),
-            msg.autocontinue,
-            msg.current,
-            self._int_mode,
-        )
+        if self._type == mav.MAV_MISSION_TYPE_FENCE:
+            result, item = check_fence_item(
+                msg.seq, msg.frame, msg.command, params, msg.x, msg.y, float(msg.z), self._int_mode
+            )
+        else:
+            result, item = check_item(
+                msg.seq,
+                msg.frame,
+                msg.command,
+                params,
+                msg.x,
+                msg.y,
+                float(msg.z),
+                msg.autocontinue,
+                msg.current,
+                self._int_mode,
+            )
         if item is None:
             self._send(
                 mav.MAVLink_statustext_message(
@@ -208,6 +216,8 @@ class MissionProtocol:
                 self.v.nav.mission.finished = False
                 self.v.nav.mission.cruise_m_s = None
                 self.v.nav.mission.restart_item()
+        elif self._type == mav.MAV_MISSION_TYPE_FENCE:
+            self.v.geofence.replace(items)  # the vehicle's, whichever link uploaded it
         else:
             self.other_types[self._type] = items
 

@@ -18,6 +18,7 @@ from pymavlink.dialects.v20 import common as mav
 
 from drone_agent.sim.autopilot.context import SetpointKind
 from drone_agent.sim.mavlink import status_streams
+from drone_agent.sim.obstacles import obstacle_distance
 from drone_agent.sim.rotation import quat_to_euler
 
 if TYPE_CHECKING:
@@ -37,6 +38,7 @@ ONBOARD_RATES_HZ = {
     "GLOBAL_POSITION_INT": 50.0,
     "GPS_RAW_INT": GPS_RATE_HZ,
     "HOME_POSITION": 0.5,
+    "OBSTACLE_DISTANCE": 10.0,
     "SYS_STATUS": 5.0,
     "SYSTEM_TIME": 1.0,
     "VFR_HUD": 10.0,
@@ -53,6 +55,7 @@ NORMAL_RATES_HZ = {
     "GPS_RAW_INT": 5.0,
     "HOME_POSITION": 0.5,
     "LOCAL_POSITION_NED": 50.0,
+    "OBSTACLE_DISTANCE": 1.0,
     "SYS_STATUS": 1.0,
     "VFR_HUD": 4.0,
 }
@@ -316,6 +319,7 @@ BUILDERS: dict[str, Builder] = {
     "ALTITUDE": altitude,
     "VFR_HUD": vfr_hud,
     "SYSTEM_TIME": system_time,
+    "OBSTACLE_DISTANCE": obstacle_distance,
     **status_streams.BUILDERS,
 }
 NAMES_BY_ID = {getattr(mav, f"MAVLINK_MSG_ID_{name}"): name for name in BUILDERS}
