@@ -162,6 +162,46 @@ class Settings(BaseSettings):
         default=20.0, ge=0.0, lt=100.0, description="battery kept in reserve, % of flight time"
     )
 
+    # --- fleet and dispatch
+    turnaround_s: float = Field(
+        default=300.0,
+        ge=0.0,
+        le=86400.0,
+        description="a vehicle is in turnaround (battery swap or charge) this long after landing, s",
+    )
+    turnaround_battery_pct: float = Field(
+        default=95.0,
+        ge=0.0,
+        le=100.0,
+        description="a vehicle in turnaround reporting at least this battery is available at once, %",
+    )
+    dispatch_cruise_height_m: float = Field(
+        default=30.0,
+        gt=0.0,
+        le=500.0,
+        description="dispatch routes cruise this high above the vehicle's home pad, m",
+    )
+
+    # --- deconfliction of concurrent deliveries
+    deconfliction_horizontal_m: float = Field(
+        default=25.0,
+        ge=0.0,
+        le=5000.0,
+        description="half-width of a delivery's 4-D volume around its route, m",
+    )
+    deconfliction_vertical_m: float = Field(
+        default=10.0,
+        ge=0.0,
+        le=1000.0,
+        description="half-height of a delivery's 4-D volume around its route, m",
+    )
+    deconfliction_time_margin_s: float = Field(
+        default=30.0,
+        ge=0.0,
+        le=3600.0,
+        description="each leg's time window is widened by this on both sides (start delays, slow legs), s",
+    )
+
     # --- agent link (used by gcs_server.link)
     command_timeout_s: float = Field(
         default=10.0,

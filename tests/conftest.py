@@ -163,6 +163,8 @@ def settings_for(database_url: str, tmp_path: Path, **overrides: Any) -> Setting
         "argon2_time_cost": 1,
         "argon2_memory_kib": 1024,
         "log_level": "warning",
+        # Tests fly back to back; a turnaround test sets its own.
+        "turnaround_s": 0.0,
     }
     values.update(overrides)
     return Settings(_env_file=None, **values)  # type: ignore[call-arg]

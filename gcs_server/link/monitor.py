@@ -127,7 +127,16 @@ class LinkMonitor:
             return
         async with self._sessions() as db:
             await presence.mark_seen(
-                db, [presence.Seen(s.vehicle_id, s.status, s.last_seen_at) for s in held]
+                db,
+                [
+                    presence.Seen(
+                        s.vehicle_id,
+                        s.status,
+                        s.last_seen_at,
+                        s.latest.battery_pct if s.latest is not None else None,
+                    )
+                    for s in held
+                ],
             )
             now = await presence.credentials(db, [s.vehicle_id for s in held])
         for session in held:

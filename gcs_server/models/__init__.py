@@ -4,10 +4,11 @@ from .audit import AuditEntry
 from .base import Base, UtcDateTime, utc_now
 from .delivery import Delivery, DeliveryPoint
 from .history import CommandRecord, DeliveryEvent, TrackPoint
+from .pad import Pad
 from .parcel import Parcel
 from .snapshot import CameraSnapshot
 from .user import AuthSession, User
-from .vehicle import Vehicle
+from .vehicle import OpsStatus, Vehicle
 from .zone import Zone, ZoneKind
 
 __all__ = [
@@ -19,6 +20,8 @@ __all__ = [
     "Delivery",
     "DeliveryEvent",
     "DeliveryPoint",
+    "OpsStatus",
+    "Pad",
     "Parcel",
     "TrackPoint",
     "User",

@@ -28,6 +28,12 @@ class Parcel(Base):
     recipient_name: Mapped[str] = mapped_column(String(128))
     recipient_phone: Mapped[str] = mapped_column(String(32))
     recipient_address: Mapped[str] = mapped_column(String(500))
+    #: Dispatch takes higher priorities first, then older parcels.
+    priority: Mapped[int] = mapped_column(default=0)
+    #: Where dispatch flies it; a parcel without one is planned by hand.
+    destination_pad_id: Mapped[int | None] = mapped_column(
+        ForeignKey("pads.id", ondelete="RESTRICT"), index=True
+    )
     status: Mapped[ParcelStatus] = mapped_column(
         str_enum(ParcelStatus), default=ParcelStatus.REGISTERED
     )

@@ -6,6 +6,7 @@
 from __future__ import annotations
 
 from datetime import datetime
+from enum import StrEnum
 
 from sqlalchemy import String
 from sqlalchemy.orm import Mapped, mapped_column
@@ -14,6 +15,15 @@ from skydrop_contracts.enums import VehicleStatus
 from skydrop_contracts.geo import GeoPoint
 
 from .base import Base, UtcDateTime, str_enum, utc_now
+
+
+class OpsStatus(StrEnum):
+    """What the vehicle can be used for, besides its link (``VehicleStatus``)."""
+
+    AVAILABLE = "available"  # on its pad, ready for a delivery
+    IN_FLIGHT = "in_flight"  # a delivery was started and has not ended
+    TURNAROUND = "turnaround"  # landed: battery swap or charge before the next delivery
+    MAINTENANCE = "maintenance"  # set by an admin with a reason; no delivery may start
 
 
 class Vehicle(Base):
@@ -33,6 +43,12 @@ class Vehicle(Base):
     last_seen_at: Mapped[datetime | None] = mapped_column(UtcDateTime)
     agent_version: Mapped[str | None] = mapped_column(String(64))
     disabled: Mapped[bool] = mapped_column(default=False)
+    ops_status: Mapped[OpsStatus] = mapped_column(str_enum(OpsStatus), default=OpsStatus.AVAILABLE)
+    #: Why an admin set maintenance; empty otherwise.
+    ops_reason: Mapped[str] = mapped_column(String(500), default="")
+    ops_changed_at: Mapped[datetime] = mapped_column(UtcDateTime, default=utc_now)
+    #: The battery the agent last reported (written with ``last_seen_at``), %.
+    battery_pct: Mapped[float | None]
 
     # Flight limits used by route validation; defaults are the paper's hexacopter.
     flight_time_s: Mapped[float]

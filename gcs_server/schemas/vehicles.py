@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 from datetime import datetime
+from typing import Literal
 
-from pydantic import Field
+from pydantic import Field, model_validator
 
-from skydrop_contracts.enums import VehicleStatus
+from skydrop_contracts.enums import AgentState, DeliveryStatus, VehicleStatus
 from skydrop_contracts.geo import GeoPoint
 
+from ..models.vehicle import OpsStatus
 from .common import ApiModel, Name64, OutModel, Text500
 
 
@@ -51,6 +53,12 @@ class VehicleOut(OutModel):
     last_seen_at: datetime | None
     agent_version: str | None
     disabled: bool
+    ops_status: OpsStatus = Field(
+        description="available, in_flight, turnaround (after a landing) or maintenance (admin-set)"
+    )
+    ops_reason: str = Field(description="why it is in maintenance; empty otherwise")
+    ops_changed_at: datetime
+    battery_pct: float | None = Field(description="the battery the agent last reported, %")
     flight_time_s: float
     cruise_speed_m_s: float
     climb_speed_m_s: float
@@ -64,4 +72,37 @@ class VehicleRegistered(ApiModel):
     vehicle: VehicleOut
     token: str = Field(
         description="the agent's token (SKYDROP_AGENT_TOKEN); shown only now, store it safely"
+    )
+
+
+class OpsStatusUpdate(ApiModel):
+    """Put a vehicle into maintenance (a reason is required) or make it available again."""
+
+    status: Literal[OpsStatus.AVAILABLE, OpsStatus.MAINTENANCE]
+    reason: Text500 = ""
+
+    @model_validator(mode="after")
+    def _reason_for_maintenance(self) -> OpsStatusUpdate:
+        if self.status is OpsStatus.MAINTENANCE and not self.reason:
+            raise ValueError("maintenance needs a reason")
+        if self.status is OpsStatus.AVAILABLE:
+            self.reason = ""
+        return self
+
+
+class CurrentDelivery(OutModel):
+    id: int
+    status: DeliveryStatus
+    agent_state: AgentState | None
+    started_at: datetime | None
+    estimated_flight_time_s: float
+    progress: float = Field(
+        description="share of the estimated flight time flown, 0..1 (0 before the start)"
+    )
+
+
+class FleetVehicle(ApiModel):
+    vehicle: VehicleOut
+    delivery: CurrentDelivery | None = Field(
+        description="the delivery it is flying, else its next planned one"
     )

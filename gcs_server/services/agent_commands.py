@@ -20,8 +20,8 @@ from skydrop_contracts.enums import CommandAction, CommandStatus, DeliveryStatus
 from skydrop_contracts.link import CommandResult
 
 from ..errors import NotFound
-from ..models import CommandRecord, Delivery, utc_now
-from . import audit
+from ..models import CommandRecord, Delivery, OpsStatus, utc_now
+from . import audit, fleet
 from .audit import SYSTEM, Actor
 
 
@@ -146,6 +146,8 @@ async def _replan_failed_start(session: AsyncSession, command: CommandRecord) ->
     if replanned.rowcount != 1:  # type: ignore[attr-defined]
         return None
     delivery = await session.get(Delivery, command.delivery_id, populate_existing=True)
+    if delivery is not None and delivery.vehicle.ops_status is OpsStatus.IN_FLIGHT:
+        fleet.set_status(session, SYSTEM, delivery.vehicle, OpsStatus.AVAILABLE)
     audit.record(
         session, SYSTEM, "delivery.replanned", "delivery", command.delivery_id,
         reason=f"start {command.status.value}: {command.result_message}",

@@ -20,10 +20,10 @@ from sqlalchemy.ext.asyncio import AsyncSession
 from skydrop_contracts.link import Event, Snapshot
 
 from ..errors import Invalid, NotFound
-from ..models import CameraSnapshot, Delivery, DeliveryEvent
-from . import audit
+from ..models import CameraSnapshot, Delivery, DeliveryEvent, OpsStatus
+from . import audit, fleet
 from .audit import Actor
-from .delivery_progress import apply_event
+from .delivery_progress import TERMINAL, apply_event
 
 log = structlog.get_logger(__name__)
 
@@ -87,6 +87,10 @@ async def record_event(
                 status=[before[0].value, delivery.status.value],
                 parcel_status=[before[1].value, delivery.parcel.status.value],
             )  # fmt: skip
+            if delivery.status in TERMINAL:
+                fleet.set_status(
+                    session, Actor.vehicle(vehicle_id), delivery.vehicle, OpsStatus.TURNAROUND
+                )
     try:
         await session.commit()
     except IntegrityError:

@@ -13,9 +13,9 @@ from skydrop_contracts.enums import AgentState, CommandAction, DeliveryStatus
 
 from ..config import Settings
 from ..errors import Conflict
-from ..models import CommandRecord, Delivery, utc_now
-from . import airspace, audit
-from .audit import Actor
+from ..models import CommandRecord, Delivery, OpsStatus, utc_now
+from . import airspace, audit, fleet
+from .audit import SYSTEM, Actor
 from .deliveries import (
     UNDER_WAY,
     active_delivery_of,
@@ -114,13 +114,18 @@ async def start_delivery(
     if reason is not None:
         raise Conflict(reason)
     vehicle = delivery.vehicle
-    if vehicle.disabled:
-        raise Conflict(f"vehicle {vehicle.name!r} is disabled")
     busy = await active_delivery_of(session, vehicle.id, other_than=delivery.id)
     if busy is not None:
         raise Conflict(
             f"vehicle {vehicle.name!r} is flying delivery {busy.id} ({busy.status.value})"
         )
+    await fleet.refresh(session, settings, [vehicle])
+    if vehicle.ops_status is OpsStatus.IN_FLIGHT:
+        # No delivery under way (checked above): the last one ended while its link was down.
+        fleet.set_status(session, SYSTEM, vehicle, OpsStatus.AVAILABLE)
+    blocked = fleet.start_refusal(vehicle)
+    if blocked is not None:
+        raise Conflict(blocked)
     # The vehicle's limits, and the zones, may have changed since the route was planned.
     check_route_for(delivery.route(), vehicle, settings)
     await airspace.check_route(session, settings, delivery.route(), envelope_of(vehicle, settings))
@@ -134,5 +139,6 @@ async def start_delivery(
         started_at=utc_now(),
         started_by_id=actor.user_id,
     )
+    fleet.set_status(session, actor, vehicle, OpsStatus.IN_FLIGHT)
     command = await _record_and_dispatch(session, dispatcher, actor, delivery, CommandAction.START)
     return delivery, command

@@ -25,6 +25,7 @@ class Seen:
     vehicle_id: int
     status: VehicleStatus
     last_seen_at: datetime
+    battery_pct: float | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -49,12 +50,22 @@ async def mark_seen(session: AsyncSession, seen: Sequence[Seen]) -> None:
     statement = (
         update(Vehicle.__table__)  # type: ignore[arg-type]
         .where(Vehicle.__table__.c.id == bindparam("vid"))
-        .values(status=bindparam("new_status"), last_seen_at=bindparam("seen_at"))
+        .values(
+            status=bindparam("new_status"),
+            last_seen_at=bindparam("seen_at"),
+            battery_pct=bindparam("battery"),
+        )
     )
-    await session.execute(
-        statement,
-        [{"vid": s.vehicle_id, "new_status": s.status, "seen_at": s.last_seen_at} for s in seen],
-    )
+    rows = [
+        {
+            "vid": s.vehicle_id,
+            "new_status": s.status,
+            "seen_at": s.last_seen_at,
+            "battery": s.battery_pct,
+        }
+        for s in seen
+    ]
+    await session.execute(statement, rows)
     await session.commit()
 
 

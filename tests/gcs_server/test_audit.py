@@ -37,6 +37,7 @@ async def test_writes_are_audited_with_their_actor(gcs: Gcs) -> None:
         (operator, "parcel.create", "parcel"),
         (operator, "delivery.create", "delivery"),
         (operator, "parcel.update", "parcel"),
+        (operator, "vehicle.ops_status", "vehicle"),
         (operator, "delivery.command", "delivery"),
         (operator, "delivery.command", "delivery"),
     ]

@@ -466,7 +466,9 @@ class System:
             SKYDROP_DATABASE_URL=db_url,
             SKYDROP_ARGON2_TIME_COST="1",
             SKYDROP_ARGON2_MEMORY_KIB="8192",
-            **{f"SKYDROP_{k.upper()}": v for k, v in settings.items()},
+            # Tests fly back to back; a turnaround test sets its own.
+            **{"SKYDROP_TURNAROUND_S": "0"}
+            | {f"SKYDROP_{k.upper()}": v for k, v in settings.items()},
         )
         cli = [sys.executable, "-m", "gcs_server.cli"]
         await _run_once([*cli, "db", "upgrade"], env, self.root / "gcs-setup.log")

@@ -3,8 +3,14 @@ from __future__ import annotations
 from fastapi import APIRouter, status
 
 from ...schemas.common import Page
-from ...schemas.vehicles import VehicleCreate, VehicleOut, VehicleRegistered, VehicleUpdate
-from ...services import vehicles
+from ...schemas.vehicles import (
+    OpsStatusUpdate,
+    VehicleCreate,
+    VehicleOut,
+    VehicleRegistered,
+    VehicleUpdate,
+)
+from ...services import fleet, vehicles
 from ...services.audit import Actor
 from ..deps import AdminDep, SessionDep, SettingsDep, UserDep
 from .params import ERRORS, PageDep, PathId
@@ -52,3 +58,16 @@ async def rotate_token(
     """Issue a new agent token; the old one stops working at once."""
     vehicle, token = await vehicles.rotate_token(session, Actor.of(admin), vehicle_id)
     return VehicleRegistered(vehicle=VehicleOut.model_validate(vehicle), token=token)
+
+
+@router.put("/{vehicle_id}/ops-status", response_model=VehicleOut)
+async def set_ops_status(
+    vehicle_id: PathId,
+    body: OpsStatusUpdate,
+    admin: AdminDep,
+    settings: SettingsDep,
+    session: SessionDep,
+) -> VehicleOut:
+    """Put a vehicle into maintenance (with a reason; no delivery may start) or make it available."""
+    vehicle = await fleet.update_status(session, settings, Actor.of(admin), vehicle_id, body)
+    return VehicleOut.model_validate(vehicle)
