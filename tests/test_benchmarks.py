@@ -112,3 +112,11 @@ def test_zone_check_bench() -> None:
     assert (r["zones"], r["points"]) == (60, 20) and r["target_median_ms"] == 50.0
     assert _finite(r["median_ms"], r["all_pairs_median_ms"], r["speedup_vs_all_pairs"])
     assert r["min_ms"] <= r["median_ms"] <= r["max_ms"] and r["cpu"]
+
+
+def test_dispatch_bench() -> None:
+    r = _run("benchmarks/dispatch_bench.py", "--parcels", "60", "--vehicles", "8", "--runs", "2")
+    assert (r["parcels"], r["vehicles"]) == (60, 8) and r["target_median_s"] == 1.0
+    assert r["placed"] + r["unplaced"] == 60 and 0 < r["placed"] <= 8
+    assert _finite(r["median_s"], r["peer_median_s"]) and r["min_s"] <= r["median_s"] <= r["max_s"]
+    assert r["cpu"]

@@ -9,6 +9,7 @@ from skydrop_contracts.enums import ParcelStatus
 from .common import (
     Address,
     ApiModel,
+    Id,
     Name128,
     OptionalName128,
     OptionalPhone,
@@ -31,6 +32,10 @@ class ParcelCreate(ApiModel):
     recipient_name: Name128
     recipient_phone: Phone
     recipient_address: Address
+    priority: int = Field(default=0, ge=-100, le=100, description="dispatch takes higher first")
+    destination_pad_id: Id | None = Field(
+        default=None, description="the destination pad dispatch flies it to"
+    )
 
 
 class ParcelUpdate(ApiModel):
@@ -46,6 +51,8 @@ class ParcelUpdate(ApiModel):
     recipient_name: Name128 | None = None
     recipient_phone: Phone | None = None
     recipient_address: Address | None = None
+    priority: int | None = Field(default=None, ge=-100, le=100)
+    destination_pad_id: Id | None = None
 
 
 class ParcelOut(OutModel):
@@ -61,6 +68,8 @@ class ParcelOut(OutModel):
     recipient_name: str
     recipient_phone: str
     recipient_address: str
+    priority: int
+    destination_pad_id: int | None
     status: ParcelStatus
     created_at: datetime
     updated_at: datetime

@@ -116,6 +116,30 @@ async def create_delivery(
     points: Sequence[GeoPoint],
     landing: LandingSettings,
 ) -> Delivery:
+    delivery = await add_delivery(
+        session,
+        settings,
+        actor,
+        parcel_id=parcel_id,
+        vehicle_id=vehicle_id,
+        points=points,
+        landing=landing,
+    )
+    await session.commit()
+    return delivery
+
+
+async def add_delivery(
+    session: AsyncSession,
+    settings: Settings,
+    actor: Actor,
+    *,
+    parcel_id: int,
+    vehicle_id: int,
+    points: Sequence[GeoPoint],
+    landing: LandingSettings,
+) -> Delivery:
+    """``create_delivery`` without the commit: dispatch adds several in one transaction."""
     parcel = await session.get(Parcel, parcel_id)
     if parcel is None:
         raise Invalid(f"parcel {parcel_id} does not exist", field="parcel_id")
@@ -160,7 +184,6 @@ async def create_delivery(
         vehicle_id=vehicle.id,
         points=len(points),
     )
-    await session.commit()
     return delivery
 
 

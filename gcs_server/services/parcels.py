@@ -14,7 +14,7 @@ from skydrop_contracts.enums import DeliveryStatus, ParcelStatus
 
 from ..config import Settings
 from ..errors import Conflict, Invalid, NotFound
-from ..models import Delivery, Parcel, utc_now
+from ..models import Delivery, Pad, Parcel, utc_now
 from ..schemas.parcels import ParcelCreate, ParcelUpdate
 from . import audit
 from .audit import Actor
@@ -83,10 +83,16 @@ def _check_weight(settings: Settings, weight_kg: float) -> None:
         )
 
 
+async def _check_pad(session: AsyncSession, pad_id: int | None) -> None:
+    if pad_id is not None and await session.get(Pad, pad_id) is None:
+        raise Invalid(f"pad {pad_id} does not exist", field="destination_pad_id")
+
+
 async def create_parcel(
     session: AsyncSession, settings: Settings, actor: Actor, data: ParcelCreate
 ) -> Parcel:
     _check_weight(settings, data.weight_kg)
+    await _check_pad(session, data.destination_pad_id)
     code = _new_tracking_code()
     while (
         await session.scalars(select(Parcel.id).where(Parcel.tracking_code == code))
@@ -131,10 +137,14 @@ async def update_parcel(
     delivery = await _editable(session, parcel, "changed")
     changes = data.model_dump(exclude_unset=True)
     emptied = sorted(
-        name for name, value in changes.items() if value is None and name not in _DIMENSIONS
+        name
+        for name, value in changes.items()
+        if value is None and name not in (*_DIMENSIONS, "destination_pad_id")
     )
     if emptied:
         raise Invalid(f"these fields cannot be emptied: {', '.join(emptied)}")
+    if "destination_pad_id" in changes:
+        await _check_pad(session, changes["destination_pad_id"])
     weight = changes.get("weight_kg")
     if weight is not None:
         _check_weight(settings, weight)

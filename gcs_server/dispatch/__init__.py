@@ -1,0 +1,1 @@
+"""Dispatch: which available vehicle flies which queued parcel (``planner``), pure and fast."""
