@@ -215,6 +215,54 @@ class VisionSettings(_Section):
     )
 
 
+class FenceSettings(_Section):
+    """The geofence the agent uploads with each delivery (the GCS's active zones)."""
+
+    breach_action: int = Field(
+        default=2,
+        ge=0,
+        le=5,
+        description="PX4's GF_ACTION on a breach: 0 none, 1 warning, 2 hold, 3 return, "
+        "4 terminate (motors off), 5 land; the agent yields to whatever PX4 does",
+    )
+
+
+class ObstacleSettings(_Section):
+    """What the agent does about an obstacle its forward distance sensor sees en route.
+
+    PX4's collision prevention works only in Position mode, not in the Mission mode the agent
+    flies, so the agent itself stops short: something within ``stop_distance_m`` ahead whose
+    sideways offset from the course is under ``clearance_m`` makes the vehicle hold and report
+    ``obstacle_detected``. ``hold``: then wait for the operator (return home, land, or resume
+    once it is gone; a resume with it still ahead holds again). ``return_home``: return at
+    once with the parcel. No bypass is flown: one sensor looking ahead cannot tell what lies
+    beside or behind the obstacle.
+    """
+
+    enabled: bool = Field(default=True, description="watch the forward distance sensor en route")
+    policy: Literal["hold", "return_home"] = Field(
+        default="hold",
+        description="after stopping: hold for the operator, or return home with the parcel",
+    )
+    stop_distance_m: float = Field(
+        default=30.0,
+        gt=0,
+        le=200,
+        description="hold for an obstacle this close ahead: clearance + braking (v²/2a, 4 m at "
+        "5 m/s) + a second or two of reaction at cruise speed",
+    )
+    clearance_m: float = Field(
+        default=10.0,
+        ge=0,
+        le=100,
+        description="an obstacle this close to the course line is in the way (the GCS's "
+        "horizontal zone buffer)",
+    )
+    stale_s: float = Field(
+        default=1.0, gt=0, le=10, description="ignore a sensor reading older than this"
+    )
+
+
 class TelemetrySettings(_Section):
     rate_hz: float = Field(
         default=4.0, gt=0, le=50, description="telemetry messages per second to the GCS"
@@ -258,6 +306,8 @@ class AgentSettings(BaseSettings):
     preflight: PreflightSettings = PreflightSettings()
     drop: DropSettings = DropSettings()
     telemetry: TelemetrySettings = TelemetrySettings()
+    fence: FenceSettings = FenceSettings()
+    obstacles: ObstacleSettings = ObstacleSettings()
     vision: VisionSettings = VisionSettings()
     #: Gains, descent profile, filter, not-found and lost policies of the vision landing.
     landing: LandingConfig = LandingConfig()

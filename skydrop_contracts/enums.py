@@ -96,6 +96,8 @@ class EventKind(StrEnum):
     DELIVERY_CONFIRMED = "delivery_confirmed"  # gripper acknowledgement and snapshot
     LANDING_RESULT = "landing_result"  # landing figures of the vision landing
     EXTERNAL_MODE_CHANGE = "external_mode_change"  # someone else took control; the agent yields
+    GEOFENCE_BREACH = "geofence_breach"  # PX4 reports the fence breached and acts (GF_ACTION)
+    OBSTACLE_DETECTED = "obstacle_detected"  # something in the way ahead: the vehicle holds
     GCS_LINK = "gcs_link"  # GCS link lost / restored
     AUTOPILOT_LINK = "autopilot_link"  # autopilot link lost / restored
     WARNING = "warning"

@@ -24,7 +24,7 @@ import uuid
 from datetime import UTC, datetime
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, TypeAdapter
+from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, model_validator
 
 from .enums import AgentState, CommandAction, EventKind, GpsFix
 from .geo import GeoPoint
@@ -170,6 +170,38 @@ class LandingSettings(BaseModel):
     drop_tolerance_m: float = Field(0.5, gt=0)
 
 
+class FencePoint(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+    lat: float = Field(ge=-90.0, le=90.0)
+    lon: float = Field(ge=-180.0, le=180.0)
+
+
+class FenceZone(BaseModel):
+    """One area of the vehicle's geofence (a polygon or a circle of the MAVLink fence protocol).
+
+    ``inclusion``: the vehicle must stay inside (a keep-in area); otherwise it must stay
+    out (a keep-out zone). PX4's fence areas are columns without floor or ceiling.
+    """
+
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+
+    name: str = Field(max_length=128)
+    inclusion: bool
+    #: Polygon corners in order (the first not repeated at the end); None for a circle.
+    vertices: list[FencePoint] | None = Field(None, min_length=3, max_length=500)
+    center: FencePoint | None = None
+    radius_m: float | None = Field(None, gt=0)
+
+    @model_validator(mode="after")
+    def _one_shape(self) -> FenceZone:
+        half_circle = (self.center is None) != (self.radius_m is None)
+        circle = self.center is not None and self.radius_m is not None
+        if half_circle or (self.vertices is not None) == circle:
+            raise ValueError("a fence zone has either vertices, or a center and a radius_m")
+        return self
+
+
 class Welcome(_Message):
     type: Literal["welcome"] = "welcome"
     protocol_version: int
@@ -183,6 +215,9 @@ class AssignDelivery(_Message):
     points: list[GeoPoint] = Field(min_length=2, max_length=200)
     parcel: ParcelInfo
     landing: LandingSettings = Field(default_factory=LandingSettings)
+    #: The zones active during the delivery, to upload as the vehicle's geofence; None: the GCS
+    #: sends none (an older GCS), the agent clears the fence on board; [] is no zone.
+    fence: list[FenceZone] | None = Field(None, max_length=64)
 
 
 class Command(_Message):

@@ -66,6 +66,7 @@ class Controller:
         self._link_loss_acted = False
         self._loaded = False
         self._was_flying = False
+        self._breaches_seen: int | None = None
         ctx.emit = self._emit  # phases emit through the controller, which stamps state and delivery
 
     # ----------------------------------------------------------------- inputs
@@ -109,6 +110,8 @@ class Controller:
 
     async def step(self) -> None:
         """One control step: yield to outside mode changes, apply the link-loss policy, update the phase."""
+        if await self._fence_breached():
+            return
         external = self.ctx.external_mode()
         if external is not None:
             await self._emit(
@@ -222,6 +225,14 @@ class Controller:
         if not decision.go:
             await self.transition(Trigger.ASSIGN_FAILED, reason="preflight")
             return
+        # The fence first: a fence the vehicle cannot take refuses the delivery before its
+        # mission replaces the one on board. No fence from the GCS clears the last delivery's.
+        fence = msg.fence or []
+        result = await self.ctx.vehicle.upload_fence(fence, self.ctx.settings.fence.breach_action)
+        if not result.ok:
+            await self._emit(EventKind.ERROR, f"geofence upload failed: {result.message}")
+            await self.transition(Trigger.ASSIGN_FAILED, reason="fence")
+            return
         result = await self.ctx.vehicle.upload_mission(delivery.outbound_items)
         if not result.ok:
             await self._emit(EventKind.ERROR, f"mission upload failed: {result.message}")
@@ -232,6 +243,8 @@ class Controller:
             "outbound mission uploaded",
             mission="M",
             items=len(delivery.outbound_items),
+            fence_zones=len(fence),
+            gf_action=self.ctx.settings.fence.breach_action,
         )
         await self.transition(Trigger.ASSIGNED)
 
@@ -308,6 +321,36 @@ class Controller:
             return False, str(exc)
 
     # ----------------------------------------------------------------- policies
+
+    async def _fence_breached(self) -> bool:
+        """Report a breach the autopilot announced; where PX4 acts on it (GF_ACTION 2-5) the
+        agent yields to PX4's mode, as to any outside mode change. True: the step is done."""
+        st = self.ctx.vehicle.state()
+        if self._breaches_seen is None or st.fence_breaches < self._breaches_seen:
+            self._breaches_seen = st.fence_breaches  # a fresh connection counts from zero
+            return False
+        if st.fence_breaches == self._breaches_seen:
+            return False
+        self._breaches_seen = st.fence_breaches
+        action = self.ctx.settings.fence.breach_action
+        here = st.position
+        await self._emit(
+            EventKind.GEOFENCE_BREACH,
+            f"geofence breached ({st.fence_breach_text}): PX4 GF_ACTION {action}",
+            text=st.fence_breach_text,
+            gf_action=action,
+            flight_mode=st.flight_mode.value,
+            lat_deg=here.lat if here else None,
+            lon_deg=here.lon if here else None,
+            alt_amsl_m=here.alt_amsl if here else None,
+        )
+        if action < 2 or self.state is AgentState.HOLD:
+            return False
+        if not machine.allowed(self.state, Trigger.EXTERNAL):
+            return False
+        self.ctx.notes["hold_reason"] = "external"
+        await self.transition(Trigger.EXTERNAL, reason="geofence")
+        return True
 
     async def _apply_link_loss_policy(self) -> bool:
         ll = self.ctx.settings.link_loss

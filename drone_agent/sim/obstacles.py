@@ -112,11 +112,15 @@ class ObstacleSensorConfig(BaseModel):
 
     model_config = ConfigDict(extra="forbid", frozen=True)
 
-    enabled: bool = True
-    fov_deg: float = Field(default=60.0, ge=SECTOR_DEG, le=360.0, description="centred ahead")
-    min_distance_m: float = Field(default=0.2, ge=0.0)
-    max_distance_m: float = Field(default=50.0, gt=0.0, le=650.0)
-    rays_per_sector: int = Field(default=3, ge=1, le=10)
+    enabled: bool = Field(default=True, description="stream OBSTACLE_DISTANCE")
+    fov_deg: float = Field(
+        default=60.0, ge=SECTOR_DEG, le=360.0, description="field of view, centred ahead"
+    )
+    min_distance_m: float = Field(default=0.2, ge=0.0, description="closest it can measure")
+    max_distance_m: float = Field(default=50.0, gt=0.0, le=650.0, description="its range")
+    rays_per_sector: int = Field(
+        default=3, ge=1, le=10, description="rays cast across each 5° sector (the nearest counts)"
+    )
 
 
 def obstacle_from_dict(

@@ -17,6 +17,9 @@ from enum import IntEnum, StrEnum
 
 from skydrop_contracts.enums import GpsFix
 from skydrop_contracts.geo import GeoPoint, distance_m
+from skydrop_contracts.link import FenceZone
+
+from .obstacle_sensor import ObstacleScan
 
 
 class FlightMode(StrEnum):
@@ -94,6 +97,11 @@ class VehicleState:
     range_m: float | None = None
     mission_current: int = 0  # index of the item being flown; == mission_total when finished
     mission_total: int = 0
+    #: Breaches the autopilot has reported since the agent connected, and the last one's words.
+    fence_breaches: int = 0
+    fence_breach_text: str = ""
+    #: The latest OBSTACLE_DISTANCE of a proximity sensor; None: no sensor reported.
+    obstacles: ObstacleScan | None = None
 
     def ground_speed_m_s(self) -> float | None:
         if self.vel_ned_m_s is None:
@@ -126,6 +134,11 @@ class Vehicle(abc.ABC):
 
     @abc.abstractmethod
     async def upload_mission(self, items: Sequence[MissionItem]) -> Result: ...
+
+    @abc.abstractmethod
+    async def upload_fence(self, zones: Sequence[FenceZone], breach_action: int) -> Result:
+        """Make ``zones`` the autopilot's geofence (none: clear it) with PX4's ``GF_ACTION``;
+        a fence it cannot take fails before anything is sent."""
 
     @abc.abstractmethod
     async def start_mission(self) -> Result:

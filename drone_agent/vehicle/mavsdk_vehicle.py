@@ -37,7 +37,9 @@ from mavsdk.plugins.telemetry import FixType
 
 from skydrop_contracts.enums import GpsFix
 from skydrop_contracts.geo import GeoPoint
+from skydrop_contracts.link import FenceZone
 
+from .airspace_link import AirspaceLink
 from .base import FlightMode, MissionItem, Result, Vehicle, VehicleState, home_within
 from .range_finder import RangeFinderReadings
 
@@ -116,6 +118,7 @@ class MavsdkVehicle(Vehicle):
         self._acks: asyncio.Queue[dict[str, Any]] | None = None
         self._ack_handle: Any = None
         self._reached_handle: Any = None
+        self._airspace: AirspaceLink | None = None
         self._progress = (0, 0)  # MISSION_CURRENT as MAVSDK reports it: (item, count)
         self._mission_finished = False
         self._system_id = 1
@@ -164,6 +167,7 @@ class MavsdkVehicle(Vehicle):
         self._reached_handle = self._direct.subscribe_message("MISSION_ITEM_REACHED", on_reached)
         self._update(connected=True)
         t = self._telemetry
+        self._airspace = AirspaceLink(system, t, self._direct, self._update)
         streams: list[tuple[Callable[[], AsyncIterator[Any]], Callable[[Any], None]]] = [
             (system.is_connected_state, lambda c: self._update(connected=bool(c))),
             (t.subscribe_position, self._on_position),
@@ -196,6 +200,7 @@ class MavsdkVehicle(Vehicle):
             (t.subscribe_heading, lambda h: self._update(heading_rad=math.radians(h.heading_deg))),
             (t.subscribe_distance_sensor, self._on_distance),
             (self._mission.subscribe_mission_progress, self._on_progress),
+            *self._airspace.streams(),
         ]
         self._tasks = [
             asyncio.create_task(self._follow(open_stream, apply)) for open_stream, apply in streams
@@ -304,6 +309,8 @@ class MavsdkVehicle(Vehicle):
             if handle is not None:
                 self._direct.unsubscribe_message(handle)
         self._ack_handle = self._reached_handle = None
+        if self._airspace is not None:
+            self._airspace.close()
         if self._mavsdk is not None:
             self._mavsdk.destroy()
             self._mavsdk = None
@@ -358,6 +365,11 @@ class MavsdkVehicle(Vehicle):
             self._progress, self._mission_finished = (0, len(raw)), False
             self._refresh_progress()
         return result
+
+    async def upload_fence(self, zones: Sequence[FenceZone], breach_action: int) -> Result:
+        if self._airspace is None or not self._state.connected:
+            return Result.failure("upload fence: autopilot not connected")
+        return await self._airspace.upload_fence(zones, breach_action)
 
     async def start_mission(self) -> Result:
         last = Result.failure("start mission: not tried")

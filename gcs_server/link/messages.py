@@ -6,15 +6,17 @@ import json
 
 from pydantic import ValidationError
 
-from skydrop_contracts.link import AssignDelivery, LandingSettings, ParcelInfo
+from skydrop_contracts.link import AssignDelivery, FenceZone, LandingSettings, ParcelInfo
 
 from ..models import Delivery
 
 
-def assignment_of(delivery: Delivery) -> AssignDelivery:
-    """The ``assign_delivery`` of a delivery loaded with its points and parcel."""
+def assignment_of(delivery: Delivery, fence: list[FenceZone]) -> AssignDelivery:
+    """The ``assign_delivery`` of a delivery loaded with its points and parcel, with the
+    zones its vehicle carries as geofence (``airspace.fence``)."""
     parcel = delivery.parcel
     return AssignDelivery(
+        fence=fence,
         delivery_id=delivery.id,
         points=delivery.route(),
         parcel=ParcelInfo(

@@ -46,7 +46,7 @@ from skydrop_contracts.live import LinkHealth, LivePresence
 from ..config import Settings
 from ..errors import DomainError
 from ..models import Delivery
-from ..services import agent_commands, agent_events
+from ..services import agent_commands, agent_events, airspace
 from ..services.deliveries import UNDER_WAY
 from ..services.telemetry import TrackRecorder
 from .messages import assignment_of, describe_error, frame_id
@@ -137,7 +137,8 @@ class AgentSession:
                     delivery = await session.get(Delivery, command.delivery_id)
                     if delivery is None:
                         continue
-                    await self.send(assignment_of(delivery))
+                    fence = await airspace.delivery_fence(session, self._parts.settings, delivery)
+                    await self.send(assignment_of(delivery, fence))
                     self._assigned.add(delivery.id)
                 await self.send(
                     Command(

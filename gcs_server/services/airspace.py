@@ -8,13 +8,15 @@ from datetime import datetime, timedelta
 from sqlalchemy.ext.asyncio import AsyncSession
 
 from skydrop_contracts.geo import GeoPoint
+from skydrop_contracts.link import FenceZone
 
 from ..airspace.check import Airspace, Buffers, Violation, schedule
+from ..airspace.fence import fence_zones
 from ..airspace.planner import PlanError, plan_route
 from ..config import Settings
 from ..errors import Invalid
 from ..flightplan.validation import FlightEnvelope, leg_times_s
-from ..models import utc_now
+from ..models import Delivery, utc_now
 from . import zones
 
 
@@ -97,3 +99,15 @@ async def plan(
         return plan_route(active, start, destination, cruise_alt_amsl_m, buffers_of(settings))
     except PlanError as exc:
         raise Invalid(exc.message) from None
+
+
+async def delivery_fence(
+    session: AsyncSession, settings: Settings, delivery: Delivery
+) -> list[FenceZone]:
+    """The geofence the delivery's vehicle carries: the zones active from now for as long as
+    it can stay up (``airspace.fence`` says which of them a PX4 fence can hold)."""
+    now = utc_now()
+    active = await zones.active_between(
+        session, now, now + timedelta(seconds=settings.vehicle_flight_time_s)
+    )
+    return fence_zones(active, delivery.route()) if active else []

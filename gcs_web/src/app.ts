@@ -210,7 +210,7 @@ export class App {
             "span",
             { class: "when" },
             `since ${fmtClock(a.raisedAt.toISOString())}`,
-            a.restoredAt ? ` · restored ${fmtClock(a.restoredAt.toISOString())}` : " · still lost",
+            a.event ? "" : a.restoredAt ? ` · restored ${fmtClock(a.restoredAt.toISOString())}` : " · still lost",
           ),
           h(
             "button",

@@ -121,6 +121,26 @@ describe("live store", () => {
     expect(h.store.alarms.list()).toHaveLength(1);
   });
 
+  it("a geofence breach and an obstacle ahead are alarms that stay until acknowledged", () => {
+    const h = harness();
+    const event = (seq: number, kind: "geofence_breach" | "obstacle_detected" | "waypoint_reached", message: string) =>
+      ({
+        type: "event", vehicle_id: 2, delivery_id: 7, event_id: `e${seq}`, seq, kind, state: "enroute",
+        message, body: {}, ts: "2025-01-01T00:00:00Z", received_at: "2025-01-01T00:00:00Z",
+      }) as const;
+    h.store.ingest([event(1, "waypoint_reached", "reached item 1 of 3")], 0);
+    expect(h.store.alarms.list()).toHaveLength(0);
+    h.store.ingest([event(2, "obstacle_detected", "obstacle 29 m ahead"), event(3, "geofence_breach", "geofence breached")], 0);
+    expect(h.store.alarms.list()).toMatchObject([
+      { kind: "obstacle_detected", vehicleId: 2, message: "obstacle 29 m ahead", event: true, restoredAt: null },
+      { kind: "geofence_breach", vehicleId: 2, message: "geofence breached", event: true },
+    ]);
+    h.store.ingest([event(4, "obstacle_detected", "obstacle 12 m ahead")], 0); // the newer one replaces it
+    expect(h.store.alarms.list().map((a) => a.message)).toEqual(["geofence breached", "obstacle 12 m ahead"]);
+    for (const a of h.store.alarms.list()) h.store.acknowledge(a.key);
+    expect(h.store.alarms.list()).toHaveLength(0);
+  });
+
   it("an autopilot link that is down at first sight raises an alarm", () => {
     const h = harness();
     h.store.ingest([tm(4, telemetry(1, 47, { autopilot_connected: false }))], 0);

@@ -14,6 +14,7 @@ from __future__ import annotations
 import asyncio
 import math
 from collections.abc import Callable, Sequence
+from dataclasses import replace
 
 from drone_agent.vehicle.base import (
     FlightMode,
@@ -23,8 +24,10 @@ from drone_agent.vehicle.base import (
     Vehicle,
     VehicleState,
 )
+from drone_agent.vehicle.obstacle_sensor import ObstacleScan
 from skydrop_contracts.enums import GpsFix
 from skydrop_contracts.geo import GeoPoint, LocalProjection
+from skydrop_contracts.link import FenceZone
 
 H_SPEED_M_S = 12.0
 V_SPEED_M_S = 4.0
@@ -68,6 +71,11 @@ class FakeVehicle(Vehicle):
         self.gripper_released = False
         self.refuse: set[str] = set()
         self.calls: list[str] = []
+        self.fence: list[FenceZone] = []
+        self.gf_action: int | None = None
+        self.fence_breaches = 0
+        #: What a forward proximity sensor reports now (a test sets it); None: no sensor.
+        self.obstacles: ObstacleScan | None = None
         self._landed_at: float | None = None
         self._last = clock()
         self._task: asyncio.Task[None] | None = None
@@ -77,6 +85,12 @@ class FakeVehicle(Vehicle):
     def set_mode_externally(self, mode: FlightMode) -> None:
         """Someone else (a pilot, a second GCS, a failsafe) switches the mode."""
         self._enter(mode)
+
+    def report_breach(self, mode: FlightMode | None) -> None:
+        """PX4 says the fence is breached and its failsafe (if any) switches to ``mode``."""
+        self.fence_breaches += 1
+        if mode is not None:
+            self._enter(mode)
 
     def place(self, point: GeoPoint, in_air: bool) -> None:
         self.n, self.e = self.proj.project(point.lat, point.lon)
@@ -121,6 +135,12 @@ class FakeVehicle(Vehicle):
             range_m=max(0.1, height + RANGEFINDER_ABOVE_COM_M) if height < 40 else None,
             mission_current=self.current,
             mission_total=len(self.items),
+            fence_breaches=self.fence_breaches,
+            fence_breach_text="Geofence: approaching or outside geofence"
+            if self.fence_breaches
+            else "",
+            # A sensor streams all the time: the reading is always fresh.
+            obstacles=replace(self.obstacles, received_s=self.clock()) if self.obstacles else None,
         )
 
     def _refused(self, name: str) -> Result | None:
@@ -134,6 +154,12 @@ class FakeVehicle(Vehicle):
             return r
         self.items = list(items)
         self.current = 0
+        return Result.success()
+
+    async def upload_fence(self, zones: Sequence[FenceZone], breach_action: int) -> Result:
+        if r := self._refused("upload_fence"):
+            return r
+        self.fence, self.gf_action = list(zones), breach_action
         return Result.success()
 
     async def start_mission(self) -> Result:

@@ -4,7 +4,8 @@ The autopilot flies the mission itself; these phases start it, watch its
 progress (one ``WAYPOINT_REACHED`` event per item) and fire ``AIRBORNE`` and
 ``ARRIVED``. On ``resume`` they restart the mission where PX4 left it. En route
 they also notice an item the vehicle flew past without the autopilot accepting it
-(``PassedItemWatch``) and have it flown again.
+(``PassedItemWatch``) and have it flown again, and stop short of an obstacle ahead
+(``mission.obstacles``).
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from skydrop_contracts.geo import distance_m
 from ...vehicle.base import FlightMode, MissionItem, NavCommand, VehicleState
 from ..context import MissionContext
 from ..machine import Trigger
+from ..obstacles import stop_for_obstacle
 from .base import Phase
 
 log = structlog.get_logger(__name__)
@@ -180,6 +182,8 @@ class EnroutePhase(_MissionPhase):
     async def update(self) -> Trigger | None:
         if await self._report_progress():
             return Trigger.ARRIVED
+        if (stop := await stop_for_obstacle(self.ctx)) is not None:
+            return stop
         st = self.ctx.vehicle.state()
         items = self.items()
         if st.mission_total == len(items) and st.mission_current >= len(items) - 1:

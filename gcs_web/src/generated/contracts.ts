@@ -113,6 +113,8 @@ export type EventKind =
   | "delivery_confirmed"
   | "landing_result"
   | "external_mode_change"
+  | "geofence_breach"
+  | "obstacle_detected"
   | "gcs_link"
   | "autopilot_link"
   | "warning"

@@ -1,10 +1,20 @@
 /**
- * Persistent link alarms. A lost link raises an alarm that stays on screen until an
+ * Persistent alarms. A lost link raises an alarm that stays on screen until an
  * operator acknowledges it, even if the link comes back meanwhile (it then reads
- * "restored"): a short outage must not pass unseen.
+ * "restored"): a short outage must not pass unseen. An agent's safety events (a geofence
+ * breach, an obstacle ahead) raise alarms too; they have nothing to restore and stay
+ * until acknowledged, the latest of a kind replacing the one before.
  */
 
-export type AlarmKind = "gcs_link" | "autopilot_link" | "live_stream";
+export type AlarmKind = "gcs_link" | "autopilot_link" | "live_stream" | EventAlarmKind;
+
+/** Agent event kinds that are alarms. */
+export const EVENT_ALARMS = ["geofence_breach", "obstacle_detected"] as const;
+export type EventAlarmKind = (typeof EVENT_ALARMS)[number];
+
+export function isEventAlarm(kind: string): kind is EventAlarmKind {
+  return (EVENT_ALARMS as readonly string[]).includes(kind);
+}
 
 export interface Alarm {
   key: string;
@@ -13,6 +23,8 @@ export interface Alarm {
   message: string;
   raisedAt: Date;
   restoredAt: Date | null;
+  /** Raised by an event (nothing to restore), not by a lasting condition. */
+  event: boolean;
 }
 
 export function alarmKey(kind: AlarmKind, vehicleId: number | null): string {
@@ -27,8 +39,15 @@ export class AlarmBook {
     const key = alarmKey(kind, vehicleId);
     const existing = this.alarms.get(key);
     if (existing && existing.restoredAt === null) return false;
-    this.alarms.set(key, { key, vehicleId, kind, message, raisedAt: at, restoredAt: null });
+    this.alarms.set(key, { key, vehicleId, kind, message, raisedAt: at, restoredAt: null, event: false });
     return true;
+  }
+
+  /** An alarming event: raised even if one of its kind is on screen (the newer one replaces it). */
+  raiseEvent(kind: EventAlarmKind, vehicleId: number, message: string, at: Date): void {
+    const key = alarmKey(kind, vehicleId);
+    this.alarms.delete(key); // listed after the alarms raised before it
+    this.alarms.set(key, { key, vehicleId, kind, message, raisedAt: at, restoredAt: null, event: true });
   }
 
   /** The condition ended: the alarm stays, marked restored, until acknowledged. */

@@ -15,7 +15,7 @@ import type {
   Telemetry,
 } from "../generated/contracts";
 import { SampleWindow } from "../lib/stats";
-import { AlarmBook } from "./alarms";
+import { AlarmBook, isEventAlarm } from "./alarms";
 import type { LinkState } from "./socket";
 
 export interface VehicleLive {
@@ -133,6 +133,10 @@ export class LiveStore {
           this.droppedTelemetry += msg.count;
           break;
         case "event":
+          if (isEventAlarm(msg.kind)) {
+            this.alarms.raiseEvent(msg.kind, msg.vehicle_id, msg.message, new Date(msg.ts));
+            this.emitAlarms();
+          }
           for (const l of this.listeners) l.event?.(msg);
           break;
         case "command":
