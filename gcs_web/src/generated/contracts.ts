@@ -2,12 +2,17 @@
 
 export type SkydropContracts =
   | AgentState
+  | ApplyOut
+  | ApplyRequest
+  | AssignmentIn
+  | AssignmentOut
   | AuditOut
   | CircleGeometry
   | CommandAction
   | CommandCreate
   | CommandOut
   | CommandStatus
+  | CurrentDelivery
   | DeliveryCreate
   | DeliveryDetail
   | DeliveryOut
@@ -16,6 +21,7 @@ export type SkydropContracts =
   | ErrorOut
   | EventKind
   | EventOut
+  | FleetVehicle
   | FlightLimits
   | GeoPoint
   | GpsFix
@@ -36,6 +42,10 @@ export type SkydropContracts =
   | LoginOut
   | LoginRequest
   | OperatorAction
+  | OpsStatus
+  | OpsStatusUpdate
+  | PadCreate
+  | PadOut
   | PageAuditOut
   | PageDeliverySummary
   | PageParcelOut
@@ -47,7 +57,10 @@ export type SkydropContracts =
   | ParcelStatus
   | ParcelUpdate
   | PasswordChange
+  | PlanOut
+  | PlanRequest
   | PolygonGeometry
+  | QueuedParcelOut
   | Role
   | RouteCheckOut
   | RouteIn
@@ -57,6 +70,7 @@ export type SkydropContracts =
   | Telemetry
   | TrackPointOut
   | UiConfigOut
+  | UnplacedOut
   | UserCreate
   | UserOut
   | UserUpdate
@@ -97,6 +111,19 @@ export type CommandAction = "start" | "hold" | "resume" | "land" | "return_home"
  */
 export type OperatorAction = "hold" | "resume" | "land" | "return_home" | "abort";
 export type CommandStatus = "pending" | "succeeded" | "failed" | "timed_out";
+/**
+ * Coarse life of a delivery as the GCS stores it; the agent's fine state is ``AgentState``.
+ */
+export type DeliveryStatus =
+  | "planned"
+  | "starting"
+  | "in_flight"
+  | "returning"
+  | "completed"
+  | "returned"
+  | "aborted"
+  | "failed"
+  | "cancelled";
 export type EventKind =
   | "state_changed"
   | "preflight"
@@ -122,18 +149,9 @@ export type EventKind =
 export type ParcelStatus =
   "registered" | "assigned" | "in_flight" | "delivered" | "returned" | "failed" | "cancelled";
 /**
- * Coarse life of a delivery as the GCS stores it; the agent's fine state is ``AgentState``.
+ * What the vehicle can be used for, besides its link (``VehicleStatus``).
  */
-export type DeliveryStatus =
-  | "planned"
-  | "starting"
-  | "in_flight"
-  | "returning"
-  | "completed"
-  | "returned"
-  | "aborted"
-  | "failed"
-  | "cancelled";
+export type OpsStatus = "available" | "in_flight" | "turnaround" | "maintenance";
 export type VehicleStatus = "offline" | "stale" | "online";
 export type GpsFix = "none" | "2d" | "3d" | "dgps" | "rtk_float" | "rtk_fixed";
 export type LiveFrame = (
@@ -149,6 +167,64 @@ export type LiveFrame = (
 export type Role = "admin" | "operator" | "viewer";
 export type ZoneKind = "keep_out" | "keep_in" | "obstacle";
 
+export interface ApplyOut {
+  /**
+   * the planned deliveries, in the order asked
+   */
+  delivery_ids: number[];
+}
+export interface ApplyRequest {
+  /**
+   * @minItems 1
+   * @maxItems 1000
+   */
+  assignments: [AssignmentIn, ...AssignmentIn[]];
+}
+export interface AssignmentIn {
+  parcel_id: number;
+  vehicle_id: number;
+}
+export interface AssignmentOut {
+  /**
+   * home pad to destination pad, horizontal
+   */
+  distance_m: number;
+  pad_id: number;
+  parcel_id: number;
+  /**
+   * dp_1 (home pad) … dp_n (destination pad)
+   */
+  points: GeoPoint[];
+  /**
+   * estimated, out and back with both landings
+   */
+  round_trip_s: number;
+  tracking_code: string;
+  /**
+   * the vehicle's flight time with the reserve kept
+   */
+  usable_s: number;
+  vehicle_id: number;
+  vehicle_name: string;
+  why: string;
+}
+/**
+ * A WGS-84 point: ``lat``/``lon`` in degrees, ``alt_amsl`` in metres above mean sea level.
+ */
+export interface GeoPoint {
+  /**
+   * altitude above mean sea level, metres
+   */
+  alt_amsl: number;
+  /**
+   * latitude, degrees (WGS-84)
+   */
+  lat: number;
+  /**
+   * longitude, degrees (WGS-84)
+   */
+  lon: number;
+}
 export interface AuditOut {
   action: string;
   actor: string;
@@ -194,6 +270,17 @@ export interface CommandOut {
   status: CommandStatus;
   vehicle_id: number;
 }
+export interface CurrentDelivery {
+  agent_state: AgentState | null;
+  estimated_flight_time_s: number;
+  id: number;
+  /**
+   * share of the estimated flight time flown, 0..1 (0 before the start)
+   */
+  progress: number;
+  started_at: string | null;
+  status: DeliveryStatus;
+}
 export interface DeliveryCreate {
   landing?: LandingSettings;
   parcel_id: number;
@@ -210,23 +297,6 @@ export interface LandingSettings {
   marker_size_m: number;
   on_marker_not_found: "position_land" | "search";
   use_vision: boolean;
-}
-/**
- * A WGS-84 point: ``lat``/``lon`` in degrees, ``alt_amsl`` in metres above mean sea level.
- */
-export interface GeoPoint {
-  /**
-   * altitude above mean sea level, metres
-   */
-  alt_amsl: number;
-  /**
-   * latitude, degrees (WGS-84)
-   */
-  lat: number;
-  /**
-   * longitude, degrees (WGS-84)
-   */
-  lon: number;
 }
 export interface DeliveryDetail {
   agent_state: AgentState | null;
@@ -281,9 +351,11 @@ export interface EventOut {
 export interface ParcelOut {
   created_at: string;
   description: string;
+  destination_pad_id: number | null;
   height_m: number | null;
   id: number;
   length_m: number | null;
+  priority: number;
   recipient_address: string;
   recipient_name: string;
   recipient_phone: string;
@@ -311,6 +383,10 @@ export interface TrackPointOut {
 }
 export interface VehicleOut {
   agent_version: string | null;
+  /**
+   * the battery the agent last reported, %
+   */
+  battery_pct: number | null;
   battery_reserve_pct: number;
   climb_speed_m_s: number;
   created_at: string;
@@ -324,6 +400,12 @@ export interface VehicleOut {
   last_seen_at: string | null;
   max_payload_kg: number;
   name: string;
+  ops_changed_at: string;
+  /**
+   * why it is in maintenance; empty otherwise
+   */
+  ops_reason: string;
+  ops_status: OpsStatus;
   status: VehicleStatus;
 }
 export interface DeliveryOut {
@@ -395,6 +477,13 @@ export interface ErrorOut {
         [k: string]: unknown | undefined;
       }[]
     | null;
+}
+export interface FleetVehicle {
+  /**
+   * the delivery it is flying, else its next planned one
+   */
+  delivery: CurrentDelivery | null;
+  vehicle: VehicleOut;
 }
 /**
  * A vehicle's flight envelope; omitted fields take the configured defaults (the paper's hexacopter).
@@ -658,6 +747,28 @@ export interface LoginRequest {
   password: string;
   username: string;
 }
+/**
+ * Put a vehicle into maintenance (a reason is required) or make it available again.
+ */
+export interface OpsStatusUpdate {
+  reason?: string;
+  status: "available" | "maintenance";
+}
+export interface PadCreate {
+  /**
+   * an H marker is there: land by vision, else by position
+   */
+  has_marker?: boolean;
+  name: string;
+  position: GeoPoint;
+}
+export interface PadOut {
+  created_at: string;
+  has_marker: boolean;
+  id: number;
+  name: string;
+  position: GeoPoint;
+}
 export interface PageAuditOut {
   items: AuditOut[];
   limit: number;
@@ -738,6 +849,10 @@ export interface PolygonGeometry {
 export interface ParcelCreate {
   description?: string;
   /**
+   * the destination pad dispatch flies it to
+   */
+  destination_pad_id?: number | null;
+  /**
    * metres
    */
   height_m?: number | null;
@@ -745,6 +860,10 @@ export interface ParcelCreate {
    * metres
    */
   length_m?: number | null;
+  /**
+   * dispatch takes higher first
+   */
+  priority?: number;
   recipient_address: string;
   recipient_name: string;
   recipient_phone: string;
@@ -764,6 +883,7 @@ export interface ParcelCreate {
  */
 export interface ParcelUpdate {
   description?: string | null;
+  destination_pad_id?: number | null;
   /**
    * metres
    */
@@ -772,6 +892,7 @@ export interface ParcelUpdate {
    * metres
    */
   length_m?: number | null;
+  priority?: number | null;
   recipient_address?: string | null;
   recipient_name?: string | null;
   recipient_phone?: string | null;
@@ -786,6 +907,25 @@ export interface ParcelUpdate {
 export interface PasswordChange {
   current_password: string;
   new_password: string;
+}
+export interface PlanOut {
+  assignments: AssignmentOut[];
+  unplaced: UnplacedOut[];
+}
+export interface UnplacedOut {
+  parcel_id: number;
+  tracking_code: string;
+  why: string;
+}
+export interface PlanRequest {
+  /**
+   * plan only these queued parcels; all if omitted
+   */
+  parcel_ids?: number[] | null;
+}
+export interface QueuedParcelOut {
+  pad: PadOut;
+  parcel: ParcelOut;
 }
 export interface RouteCheckOut {
   /**
