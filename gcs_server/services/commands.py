@@ -14,7 +14,7 @@ from skydrop_contracts.enums import AgentState, CommandAction, DeliveryStatus
 from ..config import Settings
 from ..errors import Conflict
 from ..models import CommandRecord, Delivery, OpsStatus, utc_now
-from . import airspace, audit, fleet
+from . import airspace, audit, deconfliction, fleet
 from .audit import SYSTEM, Actor
 from .deliveries import (
     UNDER_WAY,
@@ -107,8 +107,14 @@ async def start_delivery(
     dispatcher: CommandDispatcher,
     actor: Actor,
     delivery_id: int,
+    *,
+    earliest: bool = False,
 ) -> tuple[Delivery, CommandRecord]:
-    """Move a planned delivery to ``starting`` and record the ``start`` command for its vehicle."""
+    """Move a planned delivery to ``starting`` and record the ``start`` command for its vehicle.
+
+    ``earliest``: when its 4-D volume meets an active delivery's, the 409 also gives the
+    earliest start without a conflict.
+    """
     delivery = await get_delivery(session, delivery_id)
     reason = refusal(CommandAction.START, delivery)
     if reason is not None:
@@ -129,6 +135,7 @@ async def start_delivery(
     # The vehicle's limits, and the zones, may have changed since the route was planned.
     check_route_for(delivery.route(), vehicle, settings)
     await airspace.check_route(session, settings, delivery.route(), envelope_of(vehicle, settings))
+    await deconfliction.check_start(session, settings, delivery, utc_now(), earliest=earliest)
     await transition(
         session,
         delivery,

@@ -82,10 +82,18 @@ async def start_delivery(
     settings: SettingsDep,
     dispatcher: DispatcherDep,
     session: SessionDep,
+    earliest: Annotated[
+        bool,
+        Query(description="on a conflict with an active delivery, say the earliest free start"),
+    ] = False,
 ) -> StartOut:
-    """Start a planned delivery: it becomes ``starting`` and a ``start`` command is sent (pending until the agent answers)."""
+    """Start a planned delivery: it becomes ``starting`` and a ``start`` command is sent (pending until the agent answers).
+
+    Its 4-D volume (route corridor over its estimated time window, out and back) is checked
+    against every active delivery's: a conflict is a 409 naming the other delivery, where and when.
+    """
     delivery, command = await commands.start_delivery(
-        session, settings, dispatcher, Actor.of(user), delivery_id
+        session, settings, dispatcher, Actor.of(user), delivery_id, earliest=earliest
     )
     return StartOut(
         delivery=DeliveryOut.model_validate(delivery), command=CommandOut.model_validate(command)
