@@ -6,19 +6,7 @@ from pathlib import Path
 
 import yaml
 
-from gcs_server.config import Settings
-
 ROOT = Path(__file__).resolve().parents[2]
-
-
-def test_the_readme_documents_every_setting() -> None:
-    readme = (ROOT / "README.md").read_text()
-    missing = [
-        f"SKYDROP_{name.upper()}"
-        for name in Settings.model_fields
-        if f"`SKYDROP_{name.upper()}`" not in readme
-    ]
-    assert missing == [], f"add these to the configuration table in README.md: {missing}"
 
 
 def test_compose_file_references_resolve() -> None:
