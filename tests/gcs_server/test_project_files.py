@@ -1,4 +1,4 @@
-"""The README documents every setting; docker-compose.yml hangs together."""
+"""docker-compose.yml hangs together."""
 
 from __future__ import annotations
 
