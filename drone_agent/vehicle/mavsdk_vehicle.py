@@ -56,7 +56,9 @@ UPLOAD_TIMEOUT_S = 30.0
 UPLOAD_ATTEMPTS = 3
 #: PX4's mission protocol drops a stalled transfer after this long (MAVLINK_MISSION_PROTOCOL_TIMEOUT_DEFAULT).
 PX4_MISSION_TIMEOUT_S = 5.0
-STREAM_RATE_HZ = 10.0
+#: Position, velocity and attitude as often as the landing steps (setpoint_rate_hz), so each
+#: control step sees a fresh sample.
+STREAM_RATE_HZ = 20.0
 #: PX4 streams HOME_POSITION slowly (and on change): how long a new home may take to show.
 HOME_CONFIRM_S = 10.0
 #: How close the reported home must come to the requested one (PX4 keeps it as float32 metres).
@@ -183,8 +185,12 @@ class MavsdkVehicle(Vehicle):
                 ),
             ),
             (
-                t.subscribe_velocity_ned,
-                lambda v: self._update(vel_ned_m_s=(v.north_m_s, v.east_m_s, v.down_m_s)),
+                # LOCAL_POSITION_NED's float velocity: velocity_ned comes from GLOBAL_POSITION_INT
+                # in whole cm/s, truncated, and the landing's odometry integrates it.
+                t.subscribe_position_velocity_ned,
+                lambda pv: self._update(
+                    vel_ned_m_s=(pv.velocity.north_m_s, pv.velocity.east_m_s, pv.velocity.down_m_s)
+                ),
             ),
             (
                 t.subscribe_attitude_euler,
@@ -221,7 +227,7 @@ class MavsdkVehicle(Vehicle):
         t = self._telemetry
         for setter in (
             t.set_rate_position,
-            t.set_rate_velocity_ned,
+            t.set_rate_position_velocity_ned,
             t.set_rate_attitude_euler,
             t.set_rate_distance_sensor,
         ):

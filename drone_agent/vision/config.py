@@ -78,6 +78,12 @@ class LandingConfig(BaseModel):
         (0.15, 0.15), description="derivative gains (on the relative velocity), dimensionless"
     )
     max_horizontal_speed_m_s: float = Field(2.5, gt=0.0)
+    loop_gain_limit: float = Field(
+        0.35,
+        gt=0.0,
+        description="largest Kp x control period (in the vehicle's time): a slower loop (a loaded "
+        "machine, an autopilot faster than real time) gets lower gains and stays damped",
+    )
 
     # -- descent profile
     profile: DescentProfile = DescentProfile.PAPER

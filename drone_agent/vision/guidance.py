@@ -34,12 +34,23 @@ def horizontal_velocity(
     velocity_ne_m_s: np.ndarray,
     yaw_rad: float,
     max_speed_m_s: float | None = None,
+    period_s: float | None = None,
 ) -> np.ndarray:
-    """PD velocity command (north, east), m/s."""
+    """PD velocity command (north, east), m/s.
+
+    ``period_s``: how long each command stands (the control period in the vehicle's time). A
+    command held for T moves the error by Kp T of itself: past about 1 the loop overshoots, past
+    2 it diverges, and the vehicle's own velocity lag comes on top. Kp is capped so that Kp T
+    stays within ``loop_gain_limit``; at the agent's 20 Hz in real time the cap is far above
+    the gains.
+    """
     R = heading_rotation(yaw_rad)  # noqa: N806
     e_b = R.T @ np.asarray(error_ne_m, np.float64)
     de_b = R.T @ (-np.asarray(velocity_ne_m_s, np.float64))
-    v = R @ (np.asarray(config.kp) * e_b + np.asarray(config.kd) * de_b)
+    kp = np.asarray(config.kp, np.float64)
+    if period_s is not None and period_s > 0.0:
+        kp = np.minimum(kp, config.loop_gain_limit / period_s)
+    v = R @ (kp * e_b + np.asarray(config.kd) * de_b)
     limit = config.max_horizontal_speed_m_s if max_speed_m_s is None else max_speed_m_s
     speed = float(np.hypot(*v))
     return v * (limit / speed) if speed > limit else v

@@ -63,6 +63,9 @@ from drone_agent.vision.landing_frame import LandingFrame
 from skydrop_contracts.enums import EventKind
 from skydrop_contracts.geo import GeoPoint, LocalProjection
 
+#: A longer gap between two samples is a pause (a stalled link), not the loop's period.
+PERIOD_GAP_S = 2.0
+
 
 class LandingPhase(StrEnum):
     ACQUIRING = "acquiring"  # over the point, marker not seen yet
@@ -209,6 +212,7 @@ class PrecisionLander:
         self._candidate_seen_t = -math.inf  # the last candidate near the estimate
         self._on_candidates = False  # candidates alone keep the marker tracked (event sent)
         self._last_t: float | None = None
+        self._period_s: float | None = None  # the control period in the vehicle's time
         self._gate_held_s = 0.0  # time the gates held the height within final_gate_height_m
         self._gate_open = True
 
@@ -362,6 +366,8 @@ class PrecisionLander:
         assert self._yaw is not None
         dt = t - self._last_t if self._last_t is not None else 0.0
         self._last_t = t
+        if 0.0 < dt < PERIOD_GAP_S:  # a step on a repeated sample (dt 0) is not a new command
+            self._period_s = dt if self._period_s is None else 0.8 * self._period_s + 0.2 * dt
         self.filter.predict(t, s.position_ned_m, s.velocity_ned_m_s)
         estimate = self.filter.estimate_ned_m
         target_down = float(estimate[2]) if estimate is not None else float(self.guess[2])
@@ -457,7 +463,9 @@ class PrecisionLander:
         assert estimate is not None
         # Algorithm 1: guide on L (this frame's fix folded in, or the last estimate).
         error = estimate[:2] - s.position_ned_m[:2]
-        v_ne = horizontal_velocity(c, error, s.velocity_ned_m_s[:2], s.yaw_rad)
+        v_ne = horizontal_velocity(
+            c, error, s.velocity_ned_m_s[:2], s.yaw_rad, period_s=self._period_s
+        )
         unseen = t - max(self._last_seen_t, self._candidate_seen_t)
         if accepted or height <= c.blind_height_m or unseen < c.lost_hold_after_s:
             v_d = self._descent(s, error, height, dt, events)
@@ -546,7 +554,7 @@ class PrecisionLander:
         goal = self._search_point(s.t_s) if self.phase is LandingPhase.SEARCHING else self.guess[:2]
         limit = c.search_speed_m_s if self.phase is LandingPhase.SEARCHING else None
         v_ne = horizontal_velocity(
-            c, goal - s.position_ned_m[:2], s.velocity_ned_m_s[:2], s.yaw_rad, limit
+            c, goal - s.position_ned_m[:2], s.velocity_ned_m_s[:2], s.yaw_rad, limit, self._period_s
         )
         return self._step(s, np.array([v_ne[0], v_ne[1], 0.0]), False, None, height, events)
 

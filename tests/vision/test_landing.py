@@ -70,6 +70,7 @@ class Scenario:
         guess = self.truth + np.array([1.0, -0.5, 0.0])  # dp_n is not exactly the marker
         self.lander = PrecisionLander(config, renderer.calibration, guess, reference=world.origin)
         self.steps: list[LandingStep] = []
+        self.track: list[np.ndarray] = []  # the vehicle's true position, every vehicle step
         self.blind = False  # the camera sees nothing
         self.gps_wander_m_s = np.zeros(3)  # the autopilot's position error grows at this rate
         # Below this height the detector's second stage stops confirming the pad: its box comes
@@ -107,17 +108,20 @@ class Scenario:
         shift = self.candidate_shift_px
         return [], [replace(d, center_px=(d.center_px[0] + shift, d.center_px[1])) for d in found]
 
-    def run(self, seconds: float, until_done: bool = True) -> LandingStep:
+    def run(self, seconds: float, until_done: bool = True, every: int = 1) -> LandingStep:
+        """``every``: the lander steps once every that many vehicle steps; its command holds."""
         step = None
-        for _ in range(int(seconds / DT)):
-            detections, candidates = self.sighting()
-            step = self.lander.update(self.sample(), detections, candidates=candidates)
-            self.steps.append(step)
-            if until_done and step.done:
-                break
+        for i in range(int(seconds / DT)):
+            if step is None or i % every == 0:
+                detections, candidates = self.sighting()
+                step = self.lander.update(self.sample(), detections, candidates=candidates)
+                self.steps.append(step)
+                if until_done and step.done:
+                    break
             v = self.vehicle
             before = v.pos.copy()
             v.step(step.velocity_ned_m_s)
+            self.track.append(v.pos.copy())
             if v.pos[2] >= self.truth[2] - GEAR_M:  # the pad stops it, and it does not slide
                 v.pos[:] = (before[0], before[1], self.truth[2] - GEAR_M)
                 v.vel[:] = 0.0
@@ -144,6 +148,21 @@ def test_lands_on_the_marker(
     assert sc.events(EventKind.LANDING_ESTIMATE)
     geo = last.estimate_geo
     assert geo is not None and abs(geo.alt_amsl - world.marker("destination").alt_amsl) < 0.05
+
+
+@pytest.mark.parametrize(
+    ("limit", "damped"), [(LandingConfig().loop_gain_limit, True), (50.0, False)]
+)
+def test_a_slow_control_loop_gets_lower_gains_and_stays_damped(
+    renderer: CameraRenderer, world: World, limit: float, damped: bool
+) -> None:
+    """Each command held 1 s of the vehicle's time (a loaded machine, an autopilot faster
+    than real time): at the full Kp the vehicle swings across the pad; with Kp capped to
+    ``loop_gain_limit`` / period it closes in on it."""
+    sc = Scenario(renderer, world, LandingConfig(loop_gain_limit=limit), (3.0, 0.0, -8.0))
+    sc.run(30.0, until_done=False, every=20)
+    late = [float(np.hypot(*(p[:2] - sc.truth[:2]))) for p in sc.track[-int(10.0 / DT) :]]
+    assert (max(late) < 0.3) is damped, max(late)
 
 
 def test_paper_profile_descends_slowly_while_far(renderer: CameraRenderer, world: World) -> None:
