@@ -62,7 +62,7 @@ from drone_agent.sim.rotation import quat_to_mat
 from drone_agent.sim.sensors import GNSS_RECEIVERS, Estimator, Gps, NoiseConfig, RangeFinder
 from drone_agent.sim.wind import WindConfig, WindModel
 from drone_agent.sim.world import World
-from drone_agent.vision import detectors
+from drone_agent.vision import autopilot_bench, detectors
 from drone_agent.vision.config import DescentProfile, EstimateFilter, LandingConfig
 from drone_agent.vision.detectors import DETECTOR_NAMES, Detector, Sighting, make_detector
 from drone_agent.vision.fisheye import CameraCalibration
@@ -523,6 +523,13 @@ def main(argv: list[str] | None = None) -> int:
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     p.add_argument("--runs", type=int, default=50)
+    p.add_argument(
+        "--autopilot",
+        metavar="URL",
+        help="fly the agent's landings on this autopilot over MAVLink instead (PX4 SITL: "
+        "udpin://0.0.0.0:14540), the camera rendered from its reported pose "
+        "(drone_agent/vision/autopilot_bench.py); --set applies, the in-process options do not",
+    )
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--detector", choices=DETECTOR_NAMES, default="ssd")
     detectors.add_ssd_model_options(p)
@@ -601,6 +608,10 @@ def main(argv: list[str] | None = None) -> int:
         )
     except ValueError as exc:  # pydantic's ValidationError is a ValueError
         p.error(str(exc))
+    if args.autopilot:
+        summary = autopilot_bench.run(args.autopilot, args.runs, {"landing": config})
+        print(json.dumps({**summary, "settings": overrides}))
+        return 0
     try:
         options = detectors.ssd_model_options(args) if args.detector == "ssd" else {}
         if args.operating_point and args.detector == "ssd":

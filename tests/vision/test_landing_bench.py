@@ -12,11 +12,12 @@ import pytest
 
 from drone_agent.sim.camera import Scene
 from drone_agent.sim.world import World
-from drone_agent.vision import landing_bench
+from drone_agent.vision import autopilot_bench, landing_bench
 from drone_agent.vision.config import LandingConfig
 from drone_agent.vision.detectors import Detection, Detector
 from drone_agent.vision.detectors.ssd import DEFAULT_MODEL_PATH
 from drone_agent.vision.fisheye import CameraCalibration
+from tests.sim.conftest import sim_process
 
 
 def test_one_run_lands_on_the_marker_and_ends_with_the_figures(
@@ -172,3 +173,24 @@ def test_a_bare_h_is_painted_to_contrast_with_its_roof_and_a_pad_keeps_its_desig
     # A pad with its own background shows on any roof: as named.
     square_world, square = _world_with_pad("h_square", 300049)
     assert landing_bench.contrasting_paint("h_square", square, square_world) == "h_square"
+
+
+@pytest.mark.slow
+def test_the_autopilot_bench_flies_the_agents_landings_on_an_autopilot_over_mavlink(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    """``--autopilot``: the agent's controller, MAVSDK adapter and render:// camera on a
+    running autopilot (here skydrop-sim, as PX4 SITL would be): a delivery's two landings,
+    the destination pad's and the home pad's, each on its pad, in the table and the JSON."""
+    flat = Path(__file__).parents[2] / "drone_agent" / "sim" / "worlds" / "flat.toml"
+    with sim_process(
+        "--world", str(flat), "--gps-noise", "0", "--gps-drift", "0", speed=4.0
+    ) as sim:
+        url = sim.api_url
+        assert landing_bench.main(["--autopilot", url, "--runs", "2"]) == 0
+    out = capsys.readouterr().out
+    summary = json.loads(out.strip().splitlines()[-1])
+    assert (summary["runs"], summary["on_pad"]) == (2, 2), out[-2000:]
+    assert summary["by_vision"] == 2
+    assert summary["max_m"] < autopilot_bench.PAD_SIZE_M / 2
+    assert " destination " in out and " home " in out
