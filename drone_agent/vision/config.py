@@ -4,7 +4,7 @@ Defaults follow the paper where it gives a figure (the stepped descent
 profile 0.1 / 0.5 / 0.3 m/s, 5 m and 0.3 m thresholds; keep the last
 estimate while the marker is unseen) and the measured landing bench
 elsewhere. The agent reads a ``LandingConfig`` from its settings (the
-``[landing]`` section / ``SKYDROP_LANDING__*``) and may override fields
+``[landing]`` section / ``SKYDROP_AGENT_LANDING__*``) and may override fields
 per delivery.
 
 "The paper" is the reference paper cited in docs/architecture.md.
@@ -71,8 +71,7 @@ class LandingConfig(BaseModel):
     # -- guidance v = R(psi) (Kp e + Kd de/dt), gains per body axis (forward, right)
     kp: tuple[Gain, Gain] = Field(
         (2.0, 2.0),
-        description="proportional gains, 1/s (the landing bench's gusts: 1.2 beat 0.8, 1.5 beat "
-        "1.2, 2.0 beat 1.5)",
+        description="proportional gains, 1/s (capped by loop_gain_limit on a slow loop)",
     )
     kd: tuple[Gain, Gain] = Field(
         (0.15, 0.15), description="derivative gains (on the relative velocity), dimensionless"
