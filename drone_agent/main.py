@@ -122,7 +122,7 @@ def build_guide(settings: AgentSettings, vehicle: Vehicle) -> VisionGuide | None
         st = vehicle.state()
         if st.position is None or st.attitude_rpy_rad is None:
             return None
-        return ReportedPose(st.position, st.attitude_rpy_rad)
+        return ReportedPose(st.position, st.attitude_rpy_rad, st.range_m)
 
     def source() -> FrameSource:
         return open_source(uri, pose=reported_pose)

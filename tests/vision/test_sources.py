@@ -124,6 +124,26 @@ async def test_rendered_source_draws_what_the_reported_pose_sees() -> None:
     assert isinstance(uri_source, RenderedSource) and uri_source.period_s == pytest.approx(0.2)
 
 
+def test_a_rendered_view_takes_its_height_from_the_range_finder() -> None:
+    """The estimate's altitude drifts (PX4 SIH's by metres on the ground); a real camera's
+    view scales with the true height, which the range finder reads: the render follows it,
+    over the roof under the vehicle, with the beam tilted by the attitude."""
+    world, cal = World.load(), CameraCalibration.load()
+    dest = world.marker_geo("destination")
+    rpy = (0.05, -0.02, 0.3)
+    true = GeoPoint(lat=dest.lat, lon=dest.lon, alt_amsl=dest.alt_amsl + 6.0)
+    drifted = true.model_copy(update={"alt_amsl": true.alt_amsl + 2.0})
+    source = RenderedSource(world, cal, lambda: None, effects=CameraEffects.none(), seed=2)
+    tilt = float(rotation_from_rpy(*rpy)[2, 2])
+    at_truth = source.render(ReportedPose(true, rpy), 0.0)
+    by_range = source.render(ReportedPose(drifted, rpy, range_m=6.0 / tilt), 0.0)
+    by_altitude = source.render(ReportedPose(drifted, rpy), 0.0)
+    assert float(cv2.absdiff(by_range, at_truth).mean()) < 1.0
+    assert float(cv2.absdiff(by_altitude, at_truth).mean()) > 3.0
+    out_of_range = source.render(ReportedPose(drifted, rpy, range_m=120.0), 0.0)
+    assert float(cv2.absdiff(out_of_range, by_altitude).mean()) < 1.0
+
+
 async def test_pipeline_detects_steps_and_snapshots() -> None:
     world, cal = World.load(), CameraCalibration.load()
     dest = world.marker_geo("destination")

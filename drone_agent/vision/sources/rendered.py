@@ -5,8 +5,16 @@ pose the autopilot reports (position and attitude from telemetry), renders
 what the downward fisheye would see in the world file with the simulator's
 renderer, and serves it like any camera, so the whole vision landing runs
 against PX4 SITL. The pose lags the truth by the telemetry latency and carries
-the EKF's error, so the landing sees (and must tolerate) what a real camera
-on that vehicle would: a view consistent with where the vehicle thinks it is.
+the EKF's horizontal error, so the landing sees (and must tolerate) what a
+real camera on that vehicle would: a view consistent with where the vehicle
+thinks it is.
+
+Its height is the range finder's when there is a reading: a real camera's view
+scales with the true height, which the range finder measures, not with the
+estimate's altitude, which drifts (PX4 SIH's by about 2 m over 40 minutes on
+the ground). Rendered at the estimate's altitude, a drifted estimate showed the
+pad from metres too high while the range finder read the truth, and the
+landing's fixes near the ground came out decimetres off.
 """
 
 from __future__ import annotations
@@ -24,11 +32,15 @@ from drone_agent.vision.fisheye import CameraCalibration, rotation_from_rpy
 from drone_agent.vision.sources.base import FrameSource
 from skydrop_contracts.geo import GeoPoint
 
+#: A longer reading is not taken for the height (beyond the simulator's and SIH's lidars).
+MAX_RANGE_M = 40.0
+
 
 @dataclass(frozen=True, slots=True)
 class ReportedPose:
     position: GeoPoint  # the vehicle's centre of mass (AMSL altitude)
     attitude_rpy_rad: tuple[float, float, float]
+    range_m: float | None = None  # the range finder, along the body's down axis
 
 
 PoseProvider = Callable[[], ReportedPose | None]
@@ -54,8 +66,14 @@ class RenderedSource(FrameSource):
 
     def render(self, pose: ReportedPose, t_s: float) -> np.ndarray:
         ned = self.world.projection.to_ned(pose.position)
-        position = np.array([ned.north_m, ned.east_m, ned.down_m])
-        return self.renderer.render(position, rotation_from_rpy(*pose.attitude_rpy_rad), t_s)
+        rotation = rotation_from_rpy(*pose.attitude_rpy_rad)
+        down = ned.down_m
+        if pose.range_m is not None and 0.0 < pose.range_m <= MAX_RANGE_M:
+            surface = self.world.surface_alt_amsl(ned.north_m, ned.east_m)
+            height = pose.range_m * float(rotation[2, 2])  # the beam is tilted with the body
+            down = self.world.projection.ref_alt_amsl_m - surface - height
+        position = np.array([ned.north_m, ned.east_m, down])
+        return self.renderer.render(position, rotation, t_s)
 
     async def _run(self) -> None:
         t0 = next_t = time.monotonic()
