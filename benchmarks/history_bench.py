@@ -113,8 +113,10 @@ def load(url: str, deliveries: int, points_per_delivery: int, seed: int) -> None
         user_id = conn.execute("SELECT id FROM users LIMIT 1").fetchone()[0]  # type: ignore[index]
         _copy(conn, "vehicles",
               "id, name, description, token_hash, home_lat, home_lon, home_alt_amsl, status, disabled, flight_time_s, "
-              "cruise_speed_m_s, climb_speed_m_s, descent_speed_m_s, max_payload_kg, battery_reserve_pct, created_at, updated_at",
-              ((v, f"hexa-{v:02d}", "", "0" * 64, lat0, lon0, alt0, "offline", False, 1260.0, 10.0, 2.5, 1.5, 5.0, 20.0, year_ago, year_ago)
+              "cruise_speed_m_s, climb_speed_m_s, descent_speed_m_s, max_payload_kg, battery_reserve_pct, created_at, updated_at, "
+              "ops_status, ops_reason, ops_changed_at",
+              ((v, f"hexa-{v:02d}", "", "0" * 64, lat0, lon0, alt0, "offline", False, 1260.0, 10.0, 2.5, 1.5, 5.0, 20.0, year_ago, year_ago,
+                "available", "", year_ago)
                for v in range(1, VEHICLES + 1)), VEHICLES)  # fmt: skip
         created = sorted(
             year_ago + timedelta(seconds=rng.uniform(0, 365 * 86400)) for _ in range(deliveries)
@@ -129,9 +131,9 @@ def load(url: str, deliveries: int, points_per_delivery: int, seed: int) -> None
         }
         _copy(conn, "parcels",
               "id, tracking_code, description, weight_kg, sender_name, sender_phone, recipient_name, recipient_phone, "
-              "recipient_address, status, created_by_id, created_at, updated_at, status_changed_at",
+              "recipient_address, status, created_by_id, created_at, updated_at, status_changed_at, priority",
               ((i, f"SD-BENCH{i:06d}", "", round(rng.uniform(0.2, 5.0), 2), "", "", f"Recipient {i}", "+82 10 0000 0000",
-                f"Roof {i % 50}", parcel_status[statuses[i - 1]], user_id, created[i - 1], created[i - 1], created[i - 1])
+                f"Roof {i % 50}", parcel_status[statuses[i - 1]], user_id, created[i - 1], created[i - 1], created[i - 1], 0)
                for i in range(1, deliveries + 1)), deliveries)  # fmt: skip
         landing = json.dumps(
             {

@@ -108,13 +108,22 @@ async def test_agent_restart_mid_flight_holds_and_reports(system: System, gcs: G
     assert_events_once_and_complete(done)
 
 
+B_HOME_NE_M = (-10.0, -80.0)
+
+
 async def test_two_vehicles_deliver_at_once_without_cross_talk(system: System, gcs: Gcs) -> None:
     route_a = default_route()
     home_a = route_a[0]
     proj = LocalProjection.at(home_a)
-    lat, lon = proj.reproject(-10.0, -40.0)
-    home_b = GeoPoint(lat=lat, lon=lon, alt_amsl=home_a.alt_amsl)
-    route_b = [home_b, route_a[1], route_a[2]]
+
+    def at(north_m: float, east_m: float, alt_amsl: float) -> GeoPoint:
+        lat, lon = proj.reproject(north_m, east_m)
+        return GeoPoint(lat=lat, lon=lon, alt_amsl=alt_amsl)
+
+    # Flying at once, their routes stay apart by more than the GCS's deconfliction volumes (a
+    # shared roof would be a 409 at the second start): B goes west from its own pad.
+    home_b = at(B_HOME_NE_M[0], B_HOME_NE_M[1], home_a.alt_amsl)
+    route_b = [home_b, at(-10.0, -120.0, route_a[1].alt_amsl), at(-10.0, -160.0, home_a.alt_amsl)]
     a, b = await asyncio.gather(
         launch(system, gcs, "drone-a"), launch(system, gcs, "drone-b", home=home_b)
     )
@@ -156,7 +165,7 @@ async def test_two_vehicles_deliver_at_once_without_cross_talk(system: System, g
     first_a, first_b = done_a["track"][0], done_b["track"][0]
     assert math.hypot(*proj.project(first_a["lat"], first_a["lon"])) < 8.0
     bn, be = proj.project(first_b["lat"], first_b["lon"])
-    assert math.hypot(bn + 10.0, be + 40.0) < 8.0
+    assert math.hypot(bn - B_HOME_NE_M[0], be - B_HOME_NE_M[1]) < 8.0
     assert not any(
         math.hypot(*proj.project(t["lat"], t["lon"])) < 3.0 and t["alt_amsl"] < home_a.alt_amsl + 1
         for t in done_b["track"]
