@@ -10,7 +10,7 @@ TRAIN_STAMP := $(VENV)/.installed-train
 WEB    := gcs_web
 WEB_SOURCES := $(shell find $(WEB)/src $(WEB)/index.html $(WEB)/vite.config.ts $(WEB)/tsconfig.json -type f 2>/dev/null)
 
-.PHONY: install web demo test test-py test-web clean
+.PHONY: install web demo test test-py test-web lint lint-web clean
 
 install: $(STAMP)
 
@@ -39,10 +39,16 @@ demo: install web
 test-web: web
 	cd $(WEB) && npm test
 
+# Biome: lint (with the import order) and the format check; `npm run format` in gcs_web/ fixes both.
+lint-web: $(WEB)/node_modules/.installed
+	cd $(WEB) && npm run lint && npm run format:check
+
+lint: lint-web
+
 test-py: $(TRAIN_STAMP) web
 	$(PY) -m pytest
 
-test: test-web test-py
+test: lint test-web test-py
 
 clean:
 	rm -rf $(VENV) $(WEB)/node_modules $(WEB)/dist data

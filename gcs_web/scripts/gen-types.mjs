@@ -6,8 +6,7 @@ import { compile } from "json-schema-to-typescript";
 
 const target = fileURLToPath(new URL("../src/generated/contracts.ts", import.meta.url));
 const schema = JSON.parse(readFileSync(0, "utf8"));
-const banner =
-  "/* Generated from skydrop_contracts by `npm run gen:types` (scripts/dump_schema.py). Do not edit. */";
+const banner = "/* Generated from skydrop_contracts by `npm run gen:types` (scripts/dump_schema.py). Do not edit. */";
 const ts = await compile(schema, "SkydropContracts", {
   bannerComment: banner,
   additionalProperties: false,

@@ -3,14 +3,14 @@
  * the hash router that swaps screens. Everything a screen needs comes in its context.
  */
 
-import { Api } from "./api/client";
+import type { Api } from "./api/client";
 import { endpoints } from "./api/endpoints";
 import type { UiConfig, User, Vehicle } from "./api/types";
 import { fmtClock } from "./lib/format";
 import { LiveSocket } from "./live/socket";
 import { LiveStore } from "./live/store";
-import { h, setChildren, setText } from "./ui/dom";
 import { matchRoute, NAV, type Screen } from "./router";
+import { h, setChildren, setText } from "./ui/dom";
 
 export interface AppContext {
   api: Api;
@@ -66,7 +66,11 @@ export class App {
   private readonly root: HTMLElement;
   private readonly main = h("main", { id: "main" });
   private readonly alarmBar = h("section", { class: "alarms", "aria-label": "Alarms", role: "alert" });
-  private readonly streamBadge = h("span", { class: "stream", role: "status", "aria-label": "Live stream" }, "connecting");
+  private readonly streamBadge = h(
+    "span",
+    { class: "stream", role: "status", "aria-label": "Live stream" },
+    "connecting",
+  );
   private readonly nav = h("nav", { "aria-label": "Screens" });
   private readonly ctx: AppContext;
   private readonly socket: LiveSocket;
@@ -214,7 +218,11 @@ export class App {
           ),
           h(
             "button",
-            { type: "button", onclick: () => this.ctx.store.acknowledge(a.key), "aria-label": `Acknowledge ${who}: ${a.message}` },
+            {
+              type: "button",
+              onclick: () => this.ctx.store.acknowledge(a.key),
+              "aria-label": `Acknowledge ${who}: ${a.message}`,
+            },
             "Acknowledge",
           ),
         );

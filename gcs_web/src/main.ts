@@ -3,7 +3,7 @@
 import "./styles.css";
 import { Api, ApiError } from "./api/client";
 import { endpoints } from "./api/endpoints";
-import type { User } from "./api/types";
+import type { UiConfig, User } from "./api/types";
 import { App } from "./app";
 import { LoginScreen } from "./screens/login";
 import { setChildren } from "./ui/dom";
@@ -32,7 +32,7 @@ function showLogin(message: string | null): void {
 }
 
 async function enter(user: User): Promise<void> {
-  let config;
+  let config: UiConfig;
   try {
     config = await endpoints.config(api);
   } catch (e) {

@@ -2,8 +2,8 @@
 
 import type { AppContext } from "./app";
 import { DeliveryScreen } from "./screens/delivery";
-import { HistoryDetailScreen } from "./screens/historyDetail";
 import { HistoryScreen } from "./screens/history";
+import { HistoryDetailScreen } from "./screens/historyDetail";
 import { LiveScreen } from "./screens/live";
 import { NewDeliveryScreen } from "./screens/newDelivery";
 import { ParcelsScreen } from "./screens/parcels";
@@ -34,7 +34,11 @@ const ROUTES: { pattern: RegExp; nav: string; create: Factory }[] = [
   },
   { pattern: /^#\/deliveries\/(?<id>\d+)$/, nav: "#/live", create: (ctx, p) => new DeliveryScreen(ctx, Number(p.id)) },
   { pattern: /^#\/history$/, nav: "#/history", create: (ctx) => new HistoryScreen(ctx) },
-  { pattern: /^#\/history\/(?<id>\d+)$/, nav: "#/history", create: (ctx, p) => new HistoryDetailScreen(ctx, Number(p.id)) },
+  {
+    pattern: /^#\/history\/(?<id>\d+)$/,
+    nav: "#/history",
+    create: (ctx, p) => new HistoryDetailScreen(ctx, Number(p.id)),
+  },
 ];
 
 export function matchRoute(hash: string): { nav: string; params: Record<string, string>; create: Factory } | null {

@@ -7,7 +7,13 @@ const sleep = (ms: number) => new Promise((r) => setTimeout(r, ms));
 
 function holdButton(holdMs = 60) {
   let fired = 0;
-  const b = new HoldButton({ label: "Abort", className: "abort", holdMs, shortcut: "x", onConfirm: () => (fired += 1) });
+  const b = new HoldButton({
+    label: "Abort",
+    className: "abort",
+    holdMs,
+    shortcut: "x",
+    onConfirm: () => (fired += 1),
+  });
   document.body.append(b.el);
   return { b, fired: () => fired };
 }
@@ -64,7 +70,13 @@ describe("hold-to-confirm", () => {
 
 describe("confirmation dialog", () => {
   it("starts on Cancel, so Enter or Escape never confirms", async () => {
-    const answer = confirmDialog({ title: "Abort?", message: "m", confirmLabel: "Confirm Abort", tone: "abort", key: "x" });
+    const answer = confirmDialog({
+      title: "Abort?",
+      message: "m",
+      confirmLabel: "Confirm Abort",
+      tone: "abort",
+      key: "x",
+    });
     const cancel = [...document.querySelectorAll("button")].find((b) => b.textContent === "Cancel");
     expect(document.activeElement).toBe(cancel);
     document.dispatchEvent(new KeyboardEvent("keydown", { key: "Escape", bubbles: true }));
@@ -73,7 +85,13 @@ describe("confirmation dialog", () => {
   });
 
   it("the shortcut key pressed again confirms", async () => {
-    const answer = confirmDialog({ title: "Hold?", message: "m", confirmLabel: "Confirm Hold", tone: "hold", key: "h" });
+    const answer = confirmDialog({
+      title: "Hold?",
+      message: "m",
+      confirmLabel: "Confirm Hold",
+      tone: "hold",
+      key: "h",
+    });
     document.dispatchEvent(new KeyboardEvent("keydown", { key: "h", bubbles: true }));
     expect(await answer).toBe(true);
   });

@@ -3,11 +3,23 @@ import { reproject } from "../src/lib/geo";
 import { analyseLanding, parseLandingEstimate } from "../src/lib/landing";
 
 const MARKER = { lat: 36.3838644, lon: 127.3672495 };
-const at = (n: number, e: number, h: number) => ({ ts: "2026-01-01T00:00:00Z", heightM: h, ...reproject(MARKER, n, e), truth: null });
+const at = (n: number, e: number, h: number) => ({
+  ts: "2026-01-01T00:00:00Z",
+  heightM: h,
+  ...reproject(MARKER, n, e),
+  truth: null,
+});
 
 describe("landing figures (the paper's Figure 7)", () => {
   it("reads the agent's landing_estimate body", () => {
-    const e = parseLandingEstimate("2026-01-01T00:00:00Z", { height_m: 4.2, north_m: 1, east_m: 2, lat_deg: 36.38, lon_deg: 127.36, alt_amsl_m: 84 });
+    const e = parseLandingEstimate("2026-01-01T00:00:00Z", {
+      height_m: 4.2,
+      north_m: 1,
+      east_m: 2,
+      lat_deg: 36.38,
+      lon_deg: 127.36,
+      alt_amsl_m: 84,
+    });
     expect(e).toEqual({ ts: "2026-01-01T00:00:00Z", heightM: 4.2, lat: 36.38, lon: 127.36, truth: null });
     expect(parseLandingEstimate("t", { height_m: 3 })).toBeNull(); // no position: nothing to plot
   });
@@ -19,7 +31,7 @@ describe("landing figures (the paper's Figure 7)", () => {
     expect(a.reference!.lat).toBeCloseTo(MARKER.lat, 9);
     expect(a.points.map((p) => p.heightM)).toEqual([0.2, 0.4, 5, 10]);
     const errors = a.points.map((p) => p.errorM);
-    [0.1, 0.1, 0.4, 0.3].forEach((v, i) => expect(errors[i]).toBeCloseTo(v, 3));
+    for (const [i, v] of [0.1, 0.1, 0.4, 0.3].entries()) expect(errors[i]).toBeCloseTo(v, 3);
     expect(a.rmseM).toBeCloseTo(Math.sqrt((0.01 + 0.01 + 0.16 + 0.09) / 4), 3);
     expect(a.rmseTruthM).toBeNull();
   });

@@ -7,10 +7,10 @@ import {
   legs,
   movePoint,
   pointRole,
+  type Route,
   removePoint,
   setAltitude,
   validateRoute,
-  type Route,
 } from "../src/lib/route";
 
 const HOME = { lat: 47.397742, lon: 8.545594 };

@@ -13,7 +13,7 @@ describe("percentiles", () => {
 
   it("the window keeps only the newest samples", () => {
     const w = new SampleWindow(3);
-    [1, 2, 3, 4, 5].forEach((x) => w.push(x));
+    for (const x of [1, 2, 3, 4, 5]) w.push(x);
     expect(w.values()).toEqual([3, 4, 5]);
     w.push(6);
     expect(w.values()).toEqual([4, 5, 6]);

@@ -21,14 +21,27 @@ function harness() {
     seen,
     alarms: () => alarmsChanged,
     tick: (ms: number) => (clock += ms),
-    frame: () => frames.splice(0).forEach((f) => f()),
-    paint: () => painted.splice(0).forEach((f) => f()),
+    frame: () => {
+      for (const f of frames.splice(0)) f();
+    },
+    paint: () => {
+      for (const f of painted.splice(0)) f();
+    },
     at: () => clock,
   };
 }
 
 function telemetry(seq: number, lat: number, extra: Partial<Telemetry> = {}): Telemetry {
-  return { type: "telemetry", seq, state: "enroute", lat_deg: lat, lon_deg: 8.5, autopilot_connected: true, outbox_pending: 0, ...extra };
+  return {
+    type: "telemetry",
+    seq,
+    state: "enroute",
+    lat_deg: lat,
+    lon_deg: 8.5,
+    autopilot_connected: true,
+    outbox_pending: 0,
+    ...extra,
+  };
 }
 
 function tm(vehicle: number, t: Telemetry): LiveFrame[number] {
@@ -65,14 +78,32 @@ describe("live store", () => {
 
   it("keeps a bounded trail without repeating a still vehicle", () => {
     const h = harness();
-    for (const [seq, lat] of [[1, 1], [2, 1], [3, 2], [4, 3], [5, 4]]) h.store.ingest([tm(7, telemetry(seq, lat))], 0);
-    expect(h.store.vehicles.get(7)?.trail).toEqual([[2, 8.5], [3, 8.5], [4, 8.5]]);
+    for (const [seq, lat] of [
+      [1, 1],
+      [2, 1],
+      [3, 2],
+      [4, 3],
+      [5, 4],
+    ])
+      h.store.ingest([tm(7, telemetry(seq, lat))], 0);
+    expect(h.store.vehicles.get(7)?.trail).toEqual([
+      [2, 8.5],
+      [3, 8.5],
+      [4, 8.5],
+    ]);
   });
 
   it("the initial state draws at once but does not count as latency", () => {
     const h = harness();
     h.store.ingest(
-      [{ type: "state", server_time: "2025-01-01T00:00:00Z", vehicles: [presence(3, true)], telemetry: [tm(3, telemetry(1, 47)) as never] }],
+      [
+        {
+          type: "state",
+          server_time: "2025-01-01T00:00:00Z",
+          vehicles: [presence(3, true)],
+          telemetry: [tm(3, telemetry(1, 47)) as never],
+        },
+      ],
       0,
     );
     h.frame();
@@ -125,12 +156,24 @@ describe("live store", () => {
     const h = harness();
     const event = (seq: number, kind: "geofence_breach" | "obstacle_detected" | "waypoint_reached", message: string) =>
       ({
-        type: "event", vehicle_id: 2, delivery_id: 7, event_id: `e${seq}`, seq, kind, state: "enroute",
-        message, body: {}, ts: "2025-01-01T00:00:00Z", received_at: "2025-01-01T00:00:00Z",
+        type: "event",
+        vehicle_id: 2,
+        delivery_id: 7,
+        event_id: `e${seq}`,
+        seq,
+        kind,
+        state: "enroute",
+        message,
+        body: {},
+        ts: "2025-01-01T00:00:00Z",
+        received_at: "2025-01-01T00:00:00Z",
       }) as const;
     h.store.ingest([event(1, "waypoint_reached", "reached item 1 of 3")], 0);
     expect(h.store.alarms.list()).toHaveLength(0);
-    h.store.ingest([event(2, "obstacle_detected", "obstacle 29 m ahead"), event(3, "geofence_breach", "geofence breached")], 0);
+    h.store.ingest(
+      [event(2, "obstacle_detected", "obstacle 29 m ahead"), event(3, "geofence_breach", "geofence breached")],
+      0,
+    );
     expect(h.store.alarms.list()).toMatchObject([
       { kind: "obstacle_detected", vehicleId: 2, message: "obstacle 29 m ahead", event: true, restoredAt: null },
       { kind: "geofence_breach", vehicleId: 2, message: "geofence breached", event: true },
@@ -144,15 +187,29 @@ describe("live store", () => {
   it("an autopilot link that is down at first sight raises an alarm", () => {
     const h = harness();
     h.store.ingest([tm(4, telemetry(1, 47, { autopilot_connected: false }))], 0);
-    expect(h.store.alarms.list()).toMatchObject([{ kind: "autopilot_link", vehicleId: 4, message: "autopilot not connected" }]);
-    h.store.ingest([tm(4, telemetry(2, 47, { autopilot_connected: true })), tm(4, telemetry(3, 47, { autopilot_connected: false }))], 0);
-    expect(h.store.alarms.list()).toMatchObject([{ kind: "autopilot_link", vehicleId: 4, message: "autopilot link lost", restoredAt: null }]);
+    expect(h.store.alarms.list()).toMatchObject([
+      { kind: "autopilot_link", vehicleId: 4, message: "autopilot not connected" },
+    ]);
+    h.store.ingest(
+      [tm(4, telemetry(2, 47, { autopilot_connected: true })), tm(4, telemetry(3, 47, { autopilot_connected: false }))],
+      0,
+    );
+    expect(h.store.alarms.list()).toMatchObject([
+      { kind: "autopilot_link", vehicleId: 4, message: "autopilot link lost", restoredAt: null },
+    ]);
   });
 
   it("an offline vehicle's last telemetry raises no autopilot alarm", () => {
     const h = harness();
     h.store.ingest(
-      [{ type: "state", server_time: "2025-01-01T00:00:00Z", vehicles: [presence(5, false)], telemetry: [tm(5, telemetry(1, 47, { autopilot_connected: false })) as never] }],
+      [
+        {
+          type: "state",
+          server_time: "2025-01-01T00:00:00Z",
+          vehicles: [presence(5, false)],
+          telemetry: [tm(5, telemetry(1, 47, { autopilot_connected: false })) as never],
+        },
+      ],
       0,
     );
     expect(h.store.alarms.list()).toEqual([]);

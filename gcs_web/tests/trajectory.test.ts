@@ -11,7 +11,10 @@ describe("3-D trajectory", () => {
     expect(enu.e).toBeCloseTo(-40, 3);
     expect(enu.n).toBeCloseTo(30, 3);
     expect(enu.u).toBe(30);
-    expect(extent([enu, { e: 0, n: 0, u: 0 }])).toEqual({ min: { e: enu.e, n: 0, u: 0 }, max: { e: 0, n: enu.n, u: 30 } });
+    expect(extent([enu, { e: 0, n: 0, u: 0 }])).toEqual({
+      min: { e: enu.e, n: 0, u: 0 },
+      max: { e: 0, n: enu.n, u: 30 },
+    });
   });
 
   it("looking north from the horizon: east is right, up is up; turning 90° brings north to the right", () => {
@@ -26,7 +29,12 @@ describe("3-D trajectory", () => {
       { ts: "2026-01-01T00:00:00Z", lat: 0, lon: 0, alt_amsl: 10 },
       { ts: "2026-01-01T00:00:10Z", lat: 1, lon: 2, alt_amsl: 30 },
     ];
-    expect(interpolateTrack(track, Date.parse("2026-01-01T00:00:05Z"))).toEqual({ lat: 0.5, lon: 1, alt_amsl: 20, index: 0 });
+    expect(interpolateTrack(track, Date.parse("2026-01-01T00:00:05Z"))).toEqual({
+      lat: 0.5,
+      lon: 1,
+      alt_amsl: 20,
+      index: 0,
+    });
     expect(interpolateTrack(track, 0)).toMatchObject({ lat: 0, index: 0 });
     expect(interpolateTrack(track, Date.parse("2027-01-01T00:00:00Z"))).toMatchObject({ lat: 1, index: 1 });
     expect(interpolateTrack([], 0)).toBeNull();

@@ -3,7 +3,7 @@
  * errors turned into ApiError with per-field messages (lib/apiErrors).
  */
 
-import { parseErrorBody, type FieldErrors } from "../lib/apiErrors";
+import { type FieldErrors, parseErrorBody } from "../lib/apiErrors";
 
 export class ApiError extends Error {
   constructor(

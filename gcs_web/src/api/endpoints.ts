@@ -1,5 +1,15 @@
 /** Every REST path the UI calls, in one place (gcs_server/api/routes). */
 
+import type {
+  DeliveryCreate,
+  GeoPoint,
+  PageZoneOut,
+  RoutePlanIn,
+  ZoneImportOut,
+  ZoneIn,
+  ZoneOut,
+} from "../generated/contracts";
+import type { CommandAction } from "../lib/commands";
 import type { Api, Query } from "./client";
 import type {
   Command,
@@ -16,8 +26,6 @@ import type {
   UiConfig,
   User,
 } from "./types";
-import type { DeliveryCreate, GeoPoint, PageZoneOut, RoutePlanIn, ZoneImportOut, ZoneIn, ZoneOut } from "../generated/contracts";
-import type { CommandAction } from "../lib/commands";
 
 export const endpoints = {
   login: (api: Api, username: string, password: string) =>
@@ -34,8 +42,7 @@ export const endpoints = {
 
   deliveries: (api: Api, query: Query) => api.get<PageDeliverySummary>("/api/deliveries", query),
   delivery: (api: Api, id: number) => api.get<DeliveryDetail>(`/api/deliveries/${id}`),
-  createDelivery: (api: Api, body: DeliveryCreate) =>
-    api.post<Delivery>("/api/deliveries", body),
+  createDelivery: (api: Api, body: DeliveryCreate) => api.post<Delivery>("/api/deliveries", body),
   cancelDelivery: (api: Api, id: number) => api.post<Delivery>(`/api/deliveries/${id}/cancel`),
   startDelivery: (api: Api, id: number) => api.post<StartOut>(`/api/deliveries/${id}/start`),
   command: (api: Api, id: number, action: Exclude<CommandAction, "start">) =>

@@ -4,7 +4,7 @@
  * turn it, the wheel to zoom. Plain canvas, no 3-D library.
  */
 
-import { extent, projectEnu, type Enu, type View } from "../lib/trajectory";
+import { type Enu, extent, projectEnu, type View } from "../lib/trajectory";
 
 export interface TrajectoryData {
   track: Enu[];
@@ -93,8 +93,24 @@ export class Trajectory3d {
     const step = 10 ** Math.floor(Math.log10(span / 4));
     const g0 = { e: Math.floor(ext.min.e / step) * step, n: Math.floor(ext.min.n / step) * step };
     const g1 = { e: Math.ceil(ext.max.e / step) * step, n: Math.ceil(ext.max.n / step) * step };
-    for (let e = g0.e; e <= g1.e + 1e-9; e += step) line([{ e, n: g0.n, u: 0 }, { e, n: g1.n, u: 0 }], "#e1e6ec", 1);
-    for (let n = g0.n; n <= g1.n + 1e-9; n += step) line([{ e: g0.e, n, u: 0 }, { e: g1.e, n, u: 0 }], "#e1e6ec", 1);
+    for (let e = g0.e; e <= g1.e + 1e-9; e += step)
+      line(
+        [
+          { e, n: g0.n, u: 0 },
+          { e, n: g1.n, u: 0 },
+        ],
+        "#e1e6ec",
+        1,
+      );
+    for (let n = g0.n; n <= g1.n + 1e-9; n += step)
+      line(
+        [
+          { e: g0.e, n, u: 0 },
+          { e: g1.e, n, u: 0 },
+        ],
+        "#e1e6ec",
+        1,
+      );
     // Axes from the start: E red, N green, Up blue, 20 % of the span.
     const a = span * 0.2;
     const axes: [Enu, string, string][] = [
@@ -113,7 +129,11 @@ export class Trajectory3d {
     const track = this.data.track;
     const every = Math.max(1, Math.floor(track.length / 40));
     for (let i = 0; i < track.length; i += every) line([track[i], { ...track[i], u: 0 }], "rgba(31,95,191,0.15)", 1);
-    line(track.map((p) => ({ ...p, u: 0 })), "rgba(90,100,110,0.35)", 1.5);
+    line(
+      track.map((p) => ({ ...p, u: 0 })),
+      "rgba(90,100,110,0.35)",
+      1.5,
+    );
     line(this.data.route, "#7a3fb8", 1.5, [5, 4]);
     line(track, "#1f5fbf", 2.5);
     ctx.fillStyle = "#c0262d";

@@ -35,6 +35,12 @@ function itemPath(item: ErrorItem): string[] {
   return [];
 }
 
+function addFieldError(out: FieldErrors, field: string, msg: string): void {
+  const messages = out.fields[field];
+  if (messages) messages.push(msg);
+  else out.fields[field] = [msg];
+}
+
 /**
  * Accepts FastAPI's default `{detail: [...]}` and the GCS's `{detail: "...", errors: [...]}`
  * and `{detail: "...", point_index: n}`.
@@ -48,11 +54,11 @@ export function parseErrorBody(status: number, body: unknown): FieldErrors {
     const msg = raw ? cleanMessage(raw) : "invalid value";
     const path = itemPath(item);
     if (path.length === 0) out.form.push(msg);
-    else (out.fields[path.join(".")] ??= []).push(msg);
+    else addFieldError(out, path.join("."), msg);
   }
   if (typeof b.detail === "string" && typeof b.point_index === "number") {
     // A route rule broken at one delivery point (gcs_server RouteError).
-    (out.fields[`points.${b.point_index}`] ??= []).push(b.detail);
+    addFieldError(out, `points.${b.point_index}`, b.detail);
   } else if (typeof b.detail === "string" && Object.keys(out.fields).length === 0 && out.form.length === 0) {
     out.form.push(b.detail);
   }

@@ -75,7 +75,9 @@ export function commandBlocker(
       if (state === "return_home" || state === "returning" || state === "home_landing") {
         return "already returning";
       }
-      return isAirborne(state) || state === "landed" || state === "releasing" ? null : "the vehicle is not out on a delivery";
+      return isAirborne(state) || state === "landed" || state === "releasing"
+        ? null
+        : "the vehicle is not out on a delivery";
     case "abort":
       if (FINAL_STATES.has(state)) return "the delivery has ended";
       return state === "idle" && deliveryStatus === "planned" ? "nothing to abort yet" : null;

@@ -12,7 +12,7 @@
  * `estimate` GeoPoint), `height_m`, optionally `truth` (a GeoPoint).
  */
 
-import { project, type LatLon } from "./geo";
+import { type LatLon, project } from "./geo";
 
 /** Estimates at or below this height form the reference position (the paper's 0–0.5 m). */
 export const REFERENCE_MAX_HEIGHT_M = 0.5;

@@ -4,7 +4,7 @@
  * route so the editor can undo and the map can diff.
  */
 
-import { distance3dM, distanceM, isValidLatLon, type GeoPoint } from "./geo";
+import { distance3dM, distanceM, type GeoPoint, isValidLatLon } from "./geo";
 
 /** Route rules the GCS enforces (GET /api/config → route limits), mirrored for instant feedback. */
 export interface RouteLimits {

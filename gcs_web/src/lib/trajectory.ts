@@ -3,7 +3,7 @@
  * projection the 3-D trajectory view (the paper's Figure 9) draws it with.
  */
 
-import { project, type GeoPoint, type LatLon } from "./geo";
+import { type GeoPoint, type LatLon, project } from "./geo";
 
 export interface Enu {
   e: number;

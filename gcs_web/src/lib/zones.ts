@@ -14,7 +14,11 @@ export interface LegViolation {
   message: string;
 }
 
-const KIND_LABELS: Record<ZoneKind, string> = { keep_out: "keep-out zone", keep_in: "keep-in area", obstacle: "obstacle" };
+const KIND_LABELS: Record<ZoneKind, string> = {
+  keep_out: "keep-out zone",
+  keep_in: "keep-in area",
+  obstacle: "obstacle",
+};
 
 export const ZONE_COLOURS: Record<ZoneKind, string> = { keep_out: "#c62828", keep_in: "#2e7d32", obstacle: "#6d4c41" };
 
@@ -28,7 +32,10 @@ export function legViolations(body: unknown): LegViolation[] {
   if (!Array.isArray(list)) return [];
   return list.filter(
     (v): v is LegViolation =>
-      typeof v === "object" && v !== null && Number.isInteger((v as LegViolation).leg) && typeof (v as LegViolation).message === "string",
+      typeof v === "object" &&
+      v !== null &&
+      Number.isInteger((v as LegViolation).leg) &&
+      typeof (v as LegViolation).message === "string",
   );
 }
 

@@ -192,7 +192,13 @@ export class LiveStore {
     const up = p.link.connected && p.status !== "offline";
     this.linkTransition(this.gcsLinkUp, p.vehicle_id, up, "gcs_link", "GCS link lost");
     if (p.link.autopilot_connected != null) {
-      this.linkTransition(this.autopilotUp, p.vehicle_id, p.link.autopilot_connected, "autopilot_link", "autopilot link lost");
+      this.linkTransition(
+        this.autopilotUp,
+        p.vehicle_id,
+        p.link.autopilot_connected,
+        "autopilot_link",
+        "autopilot link lost",
+      );
     }
     this.markChanged(p.vehicle_id);
   }

@@ -5,13 +5,14 @@
  */
 
 import type L from "leaflet";
-import type { AppContext } from "../app";
 import { endpoints } from "../api/endpoints";
 import type { DeliveryDetail } from "../api/types";
+import type { AppContext } from "../app";
 import type { LiveSnapshot } from "../generated/contracts";
-import { FINAL_STATES, type CommandAction } from "../lib/commands";
+import { type CommandAction, FINAL_STATES } from "../lib/commands";
 import { fmtDateTime, fmtDistance, fmtDuration, humanize } from "../lib/format";
 import { isLandingPhase } from "../lib/stateStyle";
+import type { Screen } from "../router";
 import { CommandPanel } from "../ui/commandPanel";
 import { confirmDialog } from "../ui/dialog";
 import { h, setChildren, setText } from "../ui/dom";
@@ -20,7 +21,6 @@ import { RouteLayer } from "../ui/routeLayer";
 import { entryOf, Timeline } from "../ui/timeline";
 import { VehicleLayer } from "../ui/vehicleLayer";
 import { VehiclePanel } from "../ui/vehiclePanel";
-import type { Screen } from "../router";
 
 export class DeliveryScreen implements Screen {
   readonly el: HTMLElement;
@@ -57,7 +57,7 @@ export class DeliveryScreen implements Screen {
 
   destroy(): void {
     clearInterval(this.snapshotTimer);
-    this.unsubscribe.forEach((u) => u());
+    for (const u of this.unsubscribe) u();
     this.commands?.destroy();
     this.vehicles?.destroy();
     this.map?.remove();
@@ -78,7 +78,13 @@ export class DeliveryScreen implements Screen {
     route.show(d.points, d.vehicle.home);
     const b = route.bounds();
     if (b) map.fitBounds(b.pad(0.3), { maxZoom: 19 });
-    this.vehicles = new VehicleLayer(map, this.ctx.store, () => d.vehicle.name, () => undefined, new Set([d.vehicle_id]));
+    this.vehicles = new VehicleLayer(
+      map,
+      this.ctx.store,
+      () => d.vehicle.name,
+      () => undefined,
+      new Set([d.vehicle_id]),
+    );
     this.vehicles.updateAll();
     this.panel = new VehiclePanel(d.vehicle_id, d.vehicle.name, this.ctx.store, () => undefined);
     this.commands = new CommandPanel(d.vehicle.name, (action) => this.send(action));
@@ -89,11 +95,24 @@ export class DeliveryScreen implements Screen {
       this.side,
       h("h2", {}, `Delivery #${d.id} `, this.statusBadge),
       h("p", {}, `${d.tracking_code} → ${d.parcel.recipient_name}, ${d.parcel.recipient_address}`),
-      h("p", { class: "muted" }, `${d.vehicle_name} · ${d.points.length} points · ${fmtDistance(d.route_length_m)} each way · about ${fmtDuration(d.estimated_flight_time_s)} · created ${fmtDateTime(d.created_at)}`),
+      h(
+        "p",
+        { class: "muted" },
+        `${d.vehicle_name} · ${d.points.length} points · ${fmtDistance(d.route_length_m)} each way · about ${fmtDuration(d.estimated_flight_time_s)} · created ${fmtDateTime(d.created_at)}`,
+      ),
       h("p", {}, "Agent state: ", h("strong", {}, this.stateText)),
-      this.ctx.canAct ? this.commands.el : h("p", { class: "muted", role: "note" }, "You are logged in as a viewer: commands are disabled."),
+      this.ctx.canAct
+        ? this.commands.el
+        : h("p", { class: "muted", role: "note" }, "You are logged in as a viewer: commands are disabled."),
       this.ctx.canAct ? h("div", { class: "row" }, this.cancelBtn, this.notice) : null,
-      this.ctx.canAct ? h("div", { class: "row" }, this.snapshotBtn, h("span", { class: "muted" }, "during landing the camera view refreshes by itself")) : null,
+      this.ctx.canAct
+        ? h(
+            "div",
+            { class: "row" },
+            this.snapshotBtn,
+            h("span", { class: "muted" }, "during landing the camera view refreshes by itself"),
+          )
+        : null,
       this.snapshotEl,
       this.panel.el,
       h("h3", {}, "Timeline"),
@@ -113,7 +132,8 @@ export class DeliveryScreen implements Screen {
           if (ids.has(d.vehicle_id)) this.refresh();
         },
         event: (e) => {
-          if (e.delivery_id === d.id) this.timeline.add({ event_id: e.event_id, kind: e.kind, state: e.state, message: e.message, ts: e.ts });
+          if (e.delivery_id === d.id)
+            this.timeline.add({ event_id: e.event_id, kind: e.kind, state: e.state, message: e.message, ts: e.ts });
         },
         command: (c) => {
           if (c.delivery_id === d.id) this.commands?.onLive(c);
@@ -136,7 +156,9 @@ export class DeliveryScreen implements Screen {
     const live = this.ctx.store.vehicles.get(this.d!.vehicle_id);
     const t = live?.telemetry;
     if (t && (t.delivery_id === this.d!.id || t.delivery_id == null) && !FINAL_STATES.has(this.status)) return t.state;
-    return live?.presence?.delivery_id === this.d!.id ? (live.presence.agent_state ?? this.d!.agent_state) : this.d!.agent_state;
+    return live?.presence?.delivery_id === this.d!.id
+      ? (live.presence.agent_state ?? this.d!.agent_state)
+      : this.d!.agent_state;
   }
 
   private refresh(): void {
@@ -153,7 +175,12 @@ export class DeliveryScreen implements Screen {
     this.commands?.update(this.ctx.user.role, state, online, this.status);
     this.vehicles?.update([d.vehicle_id]);
     if (live) this.panel?.update(live, { destination: d.points.at(-1) ?? null, home: d.vehicle.home });
-    if (!isLandingPhase(state) && state !== "landed" && this.snapshotEl.childElementCount && FINAL_STATES.has(this.status)) {
+    if (
+      !isLandingPhase(state) &&
+      state !== "landed" &&
+      this.snapshotEl.childElementCount &&
+      FINAL_STATES.has(this.status)
+    ) {
       setChildren(this.snapshotEl);
     }
   }
@@ -198,7 +225,12 @@ export class DeliveryScreen implements Screen {
       h(
         "div",
         { class: "snapshot" },
-        h("img", { src: s.url, alt: `Camera snapshot${box ? " with the detected marker outlined" : ", no marker detected"}`, width: s.width, height: s.height }),
+        h("img", {
+          src: s.url,
+          alt: `Camera snapshot${box ? " with the detected marker outlined" : ", no marker detected"}`,
+          width: s.width,
+          height: s.height,
+        }),
         box
           ? h("div", {
               class: "box",

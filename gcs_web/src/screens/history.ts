@@ -4,11 +4,22 @@ import { endpoints } from "../api/endpoints";
 import type { DeliverySummary } from "../api/types";
 import type { AppContext } from "../app";
 import { fmtDateTime, fmtDistance, fmtNumber, humanize } from "../lib/format";
+import type { Screen } from "../router";
 import { h, setChildren } from "../ui/dom";
 import { PagedTable } from "../ui/pagedTable";
-import type { Screen } from "../router";
 
-const STATUSES = ["", "planned", "starting", "in_flight", "returning", "completed", "returned", "aborted", "failed", "cancelled"];
+const STATUSES = [
+  "",
+  "planned",
+  "starting",
+  "in_flight",
+  "returning",
+  "completed",
+  "returned",
+  "aborted",
+  "failed",
+  "cancelled",
+];
 
 /** A date input's day as the ISO instant of its local midnight (or the next one for "to"). */
 export function dayBound(value: string, end: boolean): string | null {
@@ -19,7 +30,11 @@ export function dayBound(value: string, end: boolean): string | null {
 
 export class HistoryScreen implements Screen {
   readonly el: HTMLElement;
-  private readonly status = h("select", { id: "h-status" }, ...STATUSES.map((s) => h("option", { value: s }, s ? humanize(s) : "Any status")));
+  private readonly status = h(
+    "select",
+    { id: "h-status" },
+    ...STATUSES.map((s) => h("option", { value: s }, s ? humanize(s) : "Any status")),
+  );
   private readonly vehicle = h("select", { id: "h-vehicle" });
   private readonly from = h("input", { type: "date", id: "h-from" });
   private readonly to = h("input", { type: "date", id: "h-to" });
@@ -47,12 +62,15 @@ export class HistoryScreen implements Screen {
     for (const el of [this.status, this.vehicle, this.from, this.to]) {
       el.addEventListener("change", () => void this.list.reset());
     }
-    const label = (id: string, text: string, el: HTMLElement) => h("div", { class: "field" }, h("label", { for: id }, text), el);
+    const label = (id: string, text: string, el: HTMLElement) =>
+      h("div", { class: "field" }, h("label", { for: id }, text), el);
     this.el = h(
       "div",
       { class: "page" },
       h("h2", {}, "Delivery history"),
-      h("div", { class: "card row", role: "search", "aria-label": "Filter deliveries" },
+      h(
+        "div",
+        { class: "card row", role: "search", "aria-label": "Filter deliveries" },
         label("h-status", "Status", this.status),
         label("h-vehicle", "Vehicle", this.vehicle),
         label("h-from", "From", this.from),
@@ -71,12 +89,16 @@ export class HistoryScreen implements Screen {
   }
 
   destroy(): void {
-    this.unsubscribe.forEach((u) => u());
+    for (const u of this.unsubscribe) u();
   }
 
   private fillVehicles(): void {
     const current = this.vehicle.value;
-    setChildren(this.vehicle, h("option", { value: "" }, "Any vehicle"), ...this.ctx.vehicles.all().map((v) => h("option", { value: v.id }, v.name)));
+    setChildren(
+      this.vehicle,
+      h("option", { value: "" }, "Any vehicle"),
+      ...this.ctx.vehicles.all().map((v) => h("option", { value: v.id }, v.name)),
+    );
     this.vehicle.value = current;
   }
 
@@ -88,16 +110,29 @@ export class HistoryScreen implements Screen {
       h("td", {}, `#${d.id}`),
       h("td", {}, d.tracking_code),
       h("td", {}, d.vehicle_name),
-      h("td", {}, h("span", { class: `badge ${d.status}` }, humanize(d.status)), d.result ? h("div", { class: "muted" }, d.result) : null),
+      h(
+        "td",
+        {},
+        h("span", { class: `badge ${d.status}` }, humanize(d.status)),
+        d.result ? h("div", { class: "muted" }, d.result) : null,
+      ),
       h("td", {}, fmtDateTime(d.created_at)),
       h("td", {}, fmtDateTime(d.started_at)),
       h("td", {}, fmtDateTime(d.ended_at)),
       h("td", {}, fmtDistance(d.route_length_m)),
       h("td", {}, fmtNumber(d.landing_error_m, 2, "m")),
-      h("td", {}, h("div", { class: "row" },
-        h("a", { class: "btn", href: `#/history/${d.id}`, "aria-label": `Replay delivery ${d.id}` }, "Replay"),
-        active ? h("a", { class: "btn", href: `#/deliveries/${d.id}`, "aria-label": `Open delivery ${d.id}` }, "Open") : null,
-      )),
+      h(
+        "td",
+        {},
+        h(
+          "div",
+          { class: "row" },
+          h("a", { class: "btn", href: `#/history/${d.id}`, "aria-label": `Replay delivery ${d.id}` }, "Replay"),
+          active
+            ? h("a", { class: "btn", href: `#/deliveries/${d.id}`, "aria-label": `Open delivery ${d.id}` }, "Open")
+            : null,
+        ),
+      ),
     );
   }
 }

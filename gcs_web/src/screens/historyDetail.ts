@@ -6,30 +6,48 @@
 
 import L from "leaflet";
 import type uPlot from "uplot";
-import type { AppContext } from "../app";
 import { endpoints } from "../api/endpoints";
 import type { DeliveryDetail, TrackPoint } from "../api/types";
+import type { AppContext } from "../app";
 import { createPlot } from "../charts/plot";
 import { Trajectory3d } from "../charts/trajectory3d";
-import { fmtAltitude, fmtClock, fmtDateTime, fmtDistance, fmtDuration, fmtNumber, fmtPercent, humanize } from "../lib/format";
+import {
+  fmtAltitude,
+  fmtClock,
+  fmtDateTime,
+  fmtDistance,
+  fmtDuration,
+  fmtNumber,
+  fmtPercent,
+  humanize,
+} from "../lib/format";
 import { analyseLanding, parseLandingEstimate, REFERENCE_MAX_HEIGHT_M } from "../lib/landing";
 import { interpolateTrack, toEnu } from "../lib/trajectory";
+import type { Screen } from "../router";
 import { h, setChildren, setText } from "../ui/dom";
 import { createBaseMap } from "../ui/map";
 import { RouteLayer } from "../ui/routeLayer";
 import { entryOf, Timeline } from "../ui/timeline";
-import type { Screen } from "../router";
 
 const SPEEDS = [1, 5, 20, 60];
 
 export class HistoryDetailScreen implements Screen {
   readonly el: HTMLElement;
-  private readonly mapEl = h("div", { class: "map", style: "height: 420px", role: "application", "aria-label": "Replay map" });
+  private readonly mapEl = h("div", {
+    class: "map",
+    style: "height: 420px",
+    role: "application",
+    "aria-label": "Replay map",
+  });
   private readonly body = h("div", {}, h("p", {}, "Loading…"));
   private readonly slider = h("input", { type: "range", min: 0, max: 1000, value: 0, "aria-label": "Replay time" });
   private readonly clock = h("span", { class: "muted", role: "status", "aria-label": "Replay position" });
   private readonly playBtn = h("button", { type: "button", class: "btn" }, "▶ Play");
-  private readonly speed = h("select", { "aria-label": "Replay speed" }, ...SPEEDS.map((s) => h("option", { value: s }, `×${s}`)));
+  private readonly speed = h(
+    "select",
+    { "aria-label": "Replay speed" },
+    ...SPEEDS.map((s) => h("option", { value: s }, `×${s}`)),
+  );
   private map: L.Map | null = null;
   private marker: L.Marker | null = null;
   private flown: L.Polyline | null = null;
@@ -64,7 +82,7 @@ export class HistoryDetailScreen implements Screen {
 
   destroy(): void {
     cancelAnimationFrame(this.playing);
-    this.plots.forEach((p) => p.destroy());
+    for (const p of this.plots) p.destroy();
     this.map?.remove();
   }
 
@@ -84,11 +102,24 @@ export class HistoryDetailScreen implements Screen {
     const files = endpoints.exports(d.id);
     setChildren(
       this.body,
-      h("div", { class: "card" },
-        h("p", {}, h("span", { class: `badge ${d.status}` }, humanize(d.status)), ` ${d.tracking_code} · ${d.vehicle_name} · ${d.parcel.recipient_address}`),
-        h("p", { class: "muted" }, `created ${fmtDateTime(d.created_at)} · started ${fmtDateTime(d.started_at)} · ended ${fmtDateTime(d.ended_at)} · ${fmtDistance(d.route_length_m)} each way · ${d.track.length} track samples`),
+      h(
+        "div",
+        { class: "card" },
+        h(
+          "p",
+          {},
+          h("span", { class: `badge ${d.status}` }, humanize(d.status)),
+          ` ${d.tracking_code} · ${d.vehicle_name} · ${d.parcel.recipient_address}`,
+        ),
+        h(
+          "p",
+          { class: "muted" },
+          `created ${fmtDateTime(d.created_at)} · started ${fmtDateTime(d.started_at)} · ended ${fmtDateTime(d.ended_at)} · ${fmtDistance(d.route_length_m)} each way · ${d.track.length} track samples`,
+        ),
         d.result ? h("p", {}, d.result) : null,
-        h("div", { class: "row", role: "group", "aria-label": "Exports" },
+        h(
+          "div",
+          { class: "row", role: "group", "aria-label": "Exports" },
           h("strong", {}, "Export:"),
           h("a", { class: "btn", href: files.trackCsv, download: "" }, "Track CSV"),
           h("a", { class: "btn", href: files.trackGeojson, download: "" }, "Track GeoJSON"),
@@ -107,7 +138,11 @@ export class HistoryDetailScreen implements Screen {
   /** The delivery's confirmation snapshot (after the drop), if the agent sent one. */
   private confirmation(url: string): HTMLElement {
     const card = h("figure", { class: "card", "aria-label": "Delivery snapshot", hidden: true });
-    const img = h("img", { src: url, alt: "Camera snapshot of the delivery", style: "max-width: 480px; display: block" });
+    const img = h("img", {
+      src: url,
+      alt: "Camera snapshot of the delivery",
+      style: "max-width: 480px; display: block",
+    });
     img.addEventListener("load", () => (card.hidden = false));
     card.append(h("figcaption", {}, h("strong", {}, "Camera at the drop")), img);
     return card;
@@ -121,7 +156,12 @@ export class HistoryDetailScreen implements Screen {
     L.polyline(latlngs, { color: "#8895a5", weight: 2, opacity: 0.7 }).addTo(map);
     this.flown = L.polyline([], { color: "#1f5fbf", weight: 3 }).addTo(map);
     this.marker = L.marker(latlngs[0] ?? [d.points[0].lat, d.points[0].lon], {
-      icon: L.divIcon({ className: "veh-icon s-flying", html: '<svg viewBox="-15 -15 30 30"><path d="M0,-13 L9,11 L0,6 L-9,11 Z"/></svg>', iconSize: [30, 30], iconAnchor: [15, 15] }),
+      icon: L.divIcon({
+        className: "veh-icon s-flying",
+        html: '<svg viewBox="-15 -15 30 30"><path d="M0,-13 L9,11 L0,6 L-9,11 Z"/></svg>',
+        iconSize: [30, 30],
+        iconAnchor: [15, 15],
+      }),
       title: "Replay position",
       alt: "Replay position",
     }).addTo(map);
@@ -147,7 +187,10 @@ export class HistoryDetailScreen implements Screen {
     const heading = sample.heading_rad;
     const svg = this.marker?.getElement()?.querySelector("svg");
     if (svg && heading != null) svg.style.transform = `rotate(${(heading * 180) / Math.PI}deg)`;
-    this.flown?.setLatLngs([...this.track.slice(0, pos.index + 1).map((p) => [p.lat, p.lon] as [number, number]), [pos.lat, pos.lon]]);
+    this.flown?.setLatLngs([
+      ...this.track.slice(0, pos.index + 1).map((p) => [p.lat, p.lon] as [number, number]),
+      [pos.lat, pos.lon],
+    ]);
     setText(
       this.clock,
       `${fmtDuration((t - this.t0) / 1000)} / ${fmtDuration((this.t1 - this.t0) / 1000)} · ${fmtClock(new Date(t).toISOString())} · ${fmtAltitude(pos.alt_amsl)} AMSL · ${humanize(sample.agent_state)} · ${fmtPercent(sample.battery_pct)}`,
@@ -192,9 +235,20 @@ export class HistoryDetailScreen implements Screen {
     const alt = box("Altitude profile");
     if (d.track.length >= 2) {
       this.plots.push(
-        createPlot(alt.el, { title: "Altitude profile", xLabel: "time since start (m:ss)", yLabel: "altitude (m)", xIsTime: true,
-          series: [{ label: "AMSL", color: "#1f5fbf" }, { label: "above home", color: "#17803d", dash: [6, 4] }] },
-          [secs, d.track.map((p) => p.alt_amsl), d.track.map((p) => p.alt_rel)]),
+        createPlot(
+          alt.el,
+          {
+            title: "Altitude profile",
+            xLabel: "time since start (m:ss)",
+            yLabel: "altitude (m)",
+            xIsTime: true,
+            series: [
+              { label: "AMSL", color: "#1f5fbf" },
+              { label: "above home", color: "#17803d", dash: [6, 4] },
+            ],
+          },
+          [secs, d.track.map((p) => p.alt_amsl), d.track.map((p) => p.alt_rel)],
+        ),
       );
     } else alt.el.append(h("p", { class: "muted" }, "Altitude profile: no track recorded."));
 
@@ -205,11 +259,17 @@ export class HistoryDetailScreen implements Screen {
       .map((e) => parseLandingEstimate(e.ts, e.body))
       .filter((e): e is NonNullable<typeof e> => e !== null);
     this.trajectory = new Trajectory3d(Math.max(360, traj.el.clientWidth - 20 || 500), 360);
-    traj.el.append(h("figcaption", {}, h("strong", {}, "3-D trajectory"), " (East-North-Up about the start; drag to rotate)"), this.trajectory.canvas);
+    traj.el.append(
+      h("figcaption", {}, h("strong", {}, "3-D trajectory"), " (East-North-Up about the start; drag to rotate)"),
+      this.trajectory.canvas,
+    );
     this.trajectory.set({
       track: toEnu(origin, d.track),
       route: toEnu(origin, d.points),
-      estimates: toEnu(origin, estimates.map((e) => ({ lat: e.lat, lon: e.lon, alt_amsl: d.points[d.points.length - 1].alt_amsl }))),
+      estimates: toEnu(
+        origin,
+        estimates.map((e) => ({ lat: e.lat, lon: e.lon, alt_amsl: d.points[d.points.length - 1].alt_amsl })),
+      ),
     });
 
     const destination = d.points[d.points.length - 1];
@@ -219,44 +279,102 @@ export class HistoryDetailScreen implements Screen {
     if (analysis.points.length) {
       const hasTruth = analysis.rmseTruthM !== null;
       this.plots.push(
-        createPlot(err.el, { title: "Marker estimate error against height (Figure 7)", xLabel: "height above marker (m)", yLabel: "horizontal error (m)",
-          series: [{ label: "vs mean of 0–0.5 m estimates", color: "#c0262d", points: true }, ...(hasTruth ? [{ label: truthLabel, color: "#1f5fbf", points: true }] : [])] },
-          [analysis.points.map((p) => p.heightM), analysis.points.map((p) => p.errorM), ...(hasTruth ? [analysis.points.map((p) => p.truthErrorM)] : [])]),
+        createPlot(
+          err.el,
+          {
+            title: "Marker estimate error against height (Figure 7)",
+            xLabel: "height above marker (m)",
+            yLabel: "horizontal error (m)",
+            series: [
+              { label: "vs mean of 0–0.5 m estimates", color: "#c0262d", points: true },
+              ...(hasTruth ? [{ label: truthLabel, color: "#1f5fbf", points: true }] : []),
+            ],
+          },
+          [
+            analysis.points.map((p) => p.heightM),
+            analysis.points.map((p) => p.errorM),
+            ...(hasTruth ? [analysis.points.map((p) => p.truthErrorM)] : []),
+          ],
+        ),
       );
-      err.el.append(h("p", { "aria-label": "Landing RMSE" },
-        `RMSE ${fmtNumber(analysis.rmseM, 3, "m")} against the mean of the ${analysis.referenceCount} estimates below ${REFERENCE_MAX_HEIGHT_M} m`,
-        hasTruth ? ` · ${fmtNumber(analysis.rmseTruthM, 3, "m")} ${truthLabel.replace("vs", "against")}` : "",
-        ` · ${analysis.points.length} estimates`));
+      err.el.append(
+        h(
+          "p",
+          { "aria-label": "Landing RMSE" },
+          `RMSE ${fmtNumber(analysis.rmseM, 3, "m")} against the mean of the ${analysis.referenceCount} estimates below ${REFERENCE_MAX_HEIGHT_M} m`,
+          hasTruth ? ` · ${fmtNumber(analysis.rmseTruthM, 3, "m")} ${truthLabel.replace("vs", "against")}` : "",
+          ` · ${analysis.points.length} estimates`,
+        ),
+      );
       const sorted = [...analysis.points].sort((a, b) => a.eastM - b.eastM);
       const scatter = box("Landing estimates around the marker");
       this.plots.push(
-        createPlot(scatter.el, { title: "Estimated marker position, offset from the reference", xLabel: "east (m)", yLabel: "north (m)", equalAxes: true,
-          series: [{ label: "estimate", color: "#7a3fb8", points: true }] },
-          [sorted.map((p) => p.eastM), sorted.map((p) => p.northM)]),
+        createPlot(
+          scatter.el,
+          {
+            title: "Estimated marker position, offset from the reference",
+            xLabel: "east (m)",
+            yLabel: "north (m)",
+            equalAxes: true,
+            series: [{ label: "estimate", color: "#7a3fb8", points: true }],
+          },
+          [sorted.map((p) => p.eastM), sorted.map((p) => p.northM)],
+        ),
       );
     } else {
-      err.el.append(h("h4", {}, "Landing estimate error against height"), h("p", { class: "muted" }, estimates.length ? `No estimates below ${REFERENCE_MAX_HEIGHT_M} m to serve as the reference.` : "No landing estimates recorded (no vision landing in this delivery)."));
+      err.el.append(
+        h("h4", {}, "Landing estimate error against height"),
+        h(
+          "p",
+          { class: "muted" },
+          estimates.length
+            ? `No estimates below ${REFERENCE_MAX_HEIGHT_M} m to serve as the reference.`
+            : "No landing estimates recorded (no vision landing in this delivery).",
+        ),
+      );
     }
 
     const fig = box("Landing figures");
     const lr = d.landing_result ?? {};
     const landings = d.events.filter((e) => e.kind === "landed");
-    const value = (v: unknown) => (typeof v === "number" ? fmtNumber(v, 3) : v && typeof v === "object" ? JSON.stringify(v) : String(v ?? "—"));
+    const value = (v: unknown) =>
+      typeof v === "number" ? fmtNumber(v, 3) : v && typeof v === "object" ? JSON.stringify(v) : String(v ?? "—");
     fig.el.append(
       h("h4", {}, "Landing figures"),
       Object.keys(lr).length
-        ? h("dl", { class: "summary" }, ...Object.entries(lr).flatMap(([k, v]) => [h("dt", {}, humanize(k)), h("dd", {}, value(v))]))
+        ? h(
+            "dl",
+            { class: "summary" },
+            ...Object.entries(lr).flatMap(([k, v]) => [h("dt", {}, humanize(k)), h("dd", {}, value(v))]),
+          )
         : h("p", { class: "muted" }, "No vision landing result reported."),
       h("p", {}, `Landing error at the destination: ${fmtNumber(d.landing_error_m, 3, "m")}`),
       ...(landings.length
-        ? [h("table", { class: "list", "aria-label": "Landings" },
-            h("thead", {}, h("tr", {}, ...["Time", "Phase", "Off target", "Range finder"].map((c) => h("th", {}, c)))),
-            h("tbody", {}, ...landings.map((e) => h("tr", {},
-              h("td", {}, fmtClock(e.ts)),
-              h("td", {}, humanize(e.agent_state)),
-              h("td", {}, fmtNumber(e.body.target_error_m as number | null, 2, "m")),
-              h("td", {}, fmtNumber(e.body.range_m as number | null, 2, "m")))))
-          )]
+        ? [
+            h(
+              "table",
+              { class: "list", "aria-label": "Landings" },
+              h(
+                "thead",
+                {},
+                h("tr", {}, ...["Time", "Phase", "Off target", "Range finder"].map((c) => h("th", {}, c))),
+              ),
+              h(
+                "tbody",
+                {},
+                ...landings.map((e) =>
+                  h(
+                    "tr",
+                    {},
+                    h("td", {}, fmtClock(e.ts)),
+                    h("td", {}, humanize(e.agent_state)),
+                    h("td", {}, fmtNumber(e.body.target_error_m as number | null, 2, "m")),
+                    h("td", {}, fmtNumber(e.body.range_m as number | null, 2, "m")),
+                  ),
+                ),
+              ),
+            ),
+          ]
         : []),
     );
   }

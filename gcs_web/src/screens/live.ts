@@ -4,15 +4,15 @@
  */
 
 import L from "leaflet";
-import type { AppContext } from "../app";
 import { endpoints } from "../api/endpoints";
 import type { Delivery } from "../api/types";
+import type { AppContext } from "../app";
+import type { Screen } from "../router";
 import { h, setChildren } from "../ui/dom";
 import { createBaseMap } from "../ui/map";
 import { RouteLayer } from "../ui/routeLayer";
 import { VehicleLayer } from "../ui/vehicleLayer";
 import { VehiclePanel } from "../ui/vehiclePanel";
-import type { Screen } from "../router";
 
 export class LiveScreen implements Screen {
   readonly el: HTMLElement;
@@ -39,7 +39,12 @@ export class LiveScreen implements Screen {
   mounted(): void {
     const home = this.ctx.vehicles.all()[0]?.home;
     this.map = createBaseMap(this.mapEl, this.ctx.config, home ? [home.lat, home.lon] : undefined);
-    this.vehicles = new VehicleLayer(this.map, this.ctx.store, (id) => this.ctx.vehicles.name(id), (id) => this.select(id));
+    this.vehicles = new VehicleLayer(
+      this.map,
+      this.ctx.store,
+      (id) => this.ctx.vehicles.name(id),
+      (id) => this.select(id),
+    );
     this.syncPanels();
     this.vehicles.updateAll();
     this.refresh(new Set(this.ctx.store.vehicles.keys()));
@@ -54,7 +59,7 @@ export class LiveScreen implements Screen {
   }
 
   destroy(): void {
-    this.unsubscribe.forEach((u) => u());
+    for (const u of this.unsubscribe) u();
     this.vehicles?.destroy();
     this.map?.remove();
   }
@@ -138,7 +143,10 @@ export class LiveScreen implements Screen {
     const sorted = [...this.panels.values()].sort((a, b) =>
       this.ctx.vehicles.name(a.vehicleId).localeCompare(this.ctx.vehicles.name(b.vehicleId)),
     );
-    setChildren(this.list, ...(sorted.length ? sorted.map((p) => p.el) : [h("p", { class: "muted" }, "No vehicles registered.")]));
+    setChildren(
+      this.list,
+      ...(sorted.length ? sorted.map((p) => p.el) : [h("p", { class: "muted" }, "No vehicles registered.")]),
+    );
   }
 
   private select(id: number): void {
@@ -150,7 +158,11 @@ export class LiveScreen implements Screen {
     setChildren(
       this.actions,
       deliveryId
-        ? h("a", { class: "btn primary", href: `#/deliveries/${deliveryId}` }, `Open delivery #${deliveryId} (${this.ctx.vehicles.name(id)})`)
+        ? h(
+            "a",
+            { class: "btn primary", href: `#/deliveries/${deliveryId}` },
+            `Open delivery #${deliveryId} (${this.ctx.vehicles.name(id)})`,
+          )
         : h("span", { class: "muted" }, `${this.ctx.vehicles.name(id)} has no active delivery`),
     );
   }

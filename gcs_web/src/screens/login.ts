@@ -1,6 +1,6 @@
 /** Login: username and password; the role of the account decides what the UI enables. */
 
-import { ApiError, type Api } from "../api/client";
+import { type Api, ApiError } from "../api/client";
 import { endpoints } from "../api/endpoints";
 import type { User } from "../api/types";
 import { h } from "../ui/dom";
@@ -21,14 +21,22 @@ export class LoginScreen {
       { "aria-label": "Log in" },
       this.fields.errors,
       this.fields.field("username", "Username", input("text", { autocomplete: "username", required: true })),
-      this.fields.field("password", "Password", input("password", { autocomplete: "current-password", required: true })),
+      this.fields.field(
+        "password",
+        "Password",
+        input("password", { autocomplete: "current-password", required: true }),
+      ),
       submit,
     );
     form.addEventListener("submit", async (e) => {
       e.preventDefault();
       submit.disabled = true;
       try {
-        const out = await endpoints.login(this.api, this.fields.value("username"), this.fields.control("password").value);
+        const out = await endpoints.login(
+          this.api,
+          this.fields.value("username"),
+          this.fields.control("password").value,
+        );
         this.onLogin(out.user);
       } catch (err) {
         if (err instanceof ApiError) this.fields.show(err.errors);

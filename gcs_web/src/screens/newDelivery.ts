@@ -18,19 +18,19 @@ import {
   insertionIndex,
   movePoint,
   pointRole,
-  validateRoute,
   type Route,
   type RouteLimits,
+  validateRoute,
 } from "../lib/route";
+import { type LegViolation, legViolations, violatingLegs } from "../lib/zones";
+import type { Screen } from "../router";
 import { h, setChildren } from "../ui/dom";
 import { estimateView, routeLimits } from "../ui/estimateSummary";
 import { createBaseMap } from "../ui/map";
 import { altitudeFieldId, drawPointTable } from "../ui/pointTable";
 import { homeIcon, pointIcon, pointTitle } from "../ui/routeLayer";
-import { legViolations, violatingLegs, type LegViolation } from "../lib/zones";
 import { ZoneLayer } from "../ui/zoneLayer";
 import { ZonePanel } from "../ui/zonePanel";
-import type { Screen } from "../router";
 
 /** Default height of new points above the start pad, m (a safe transit height). */
 const DEFAULT_TRANSIT_HEIGHT_M = 30;
@@ -48,7 +48,11 @@ export class NewDeliveryScreen implements Screen {
   private readonly limits: RouteLimits;
   private map: L.Map | null = null;
   private readonly layer = L.layerGroup();
-  private readonly mapEl = h("div", { class: "map", role: "application", "aria-label": "Route map: click to add a delivery point" });
+  private readonly mapEl = h("div", {
+    class: "map",
+    role: "application",
+    "aria-label": "Route map: click to add a delivery point",
+  });
   private readonly parcelSel = h("select", { id: "nd-parcel" });
   private readonly vehicleSel = h("select", { id: "nd-vehicle" });
   private readonly altInput = h("input", { id: "nd-alt", type: "number", step: "0.5" });
@@ -60,8 +64,20 @@ export class NewDeliveryScreen implements Screen {
     h("option", { value: "position_land" }, "land on the point"),
     h("option", { value: "search" }, "search around the point"),
   );
-  private readonly toleranceInput = h("input", { id: "nd-tolerance", type: "number", step: "0.1", min: "0.1", value: "0.5" });
-  private readonly markerSizeInput = h("input", { id: "nd-marker", type: "number", step: "0.1", min: "0.1", value: "1.5" });
+  private readonly toleranceInput = h("input", {
+    id: "nd-tolerance",
+    type: "number",
+    step: "0.1",
+    min: "0.1",
+    value: "0.5",
+  });
+  private readonly markerSizeInput = h("input", {
+    id: "nd-marker",
+    type: "number",
+    step: "0.1",
+    min: "0.1",
+    value: "1.5",
+  });
   private readonly pointsBody = h("tbody", {});
   private readonly summary = h("div", { "aria-label": "Estimate", role: "region" });
   private readonly errors = h("div", { class: "form-errors", role: "alert" });
@@ -81,7 +97,11 @@ export class NewDeliveryScreen implements Screen {
     private readonly parcelId: number | null,
   ) {
     this.limits = routeLimits(ctx.config);
-    const fileInput = h("input", { type: "file", accept: ".plan,.geojson,.json,application/json,application/geo+json", id: "nd-plan" });
+    const fileInput = h("input", {
+      type: "file",
+      accept: ".plan,.geojson,.json,application/json,application/geo+json",
+      id: "nd-plan",
+    });
     fileInput.addEventListener("change", () => void this.importPlan(fileInput));
     this.vehicleSel.addEventListener("change", () => this.onVehicle());
     this.parcelSel.addEventListener("change", () => this.render());
@@ -101,21 +121,46 @@ export class NewDeliveryScreen implements Screen {
         h("div", { class: "field" }, h("label", { for: "nd-parcel" }, "Parcel"), this.parcelSel),
         h("div", { class: "field" }, h("label", { for: "nd-vehicle" }, "Vehicle"), this.vehicleSel),
         h("div", { class: "field" }, h("label", { for: "nd-alt" }, "Altitude for new points (m AMSL)"), this.altInput),
-        h("p", { class: "muted" }, "Click the map to add a point (Shift+click inserts into the nearest leg); drag a point to move it. Point 1 is the start pad, the last point the destination marker: give it the marker's altitude."),
+        h(
+          "p",
+          { class: "muted" },
+          "Click the map to add a point (Shift+click inserts into the nearest leg); drag a point to move it. Point 1 is the start pad, the last point the destination marker: give it the marker's altitude.",
+        ),
         h("div", { class: "field" }, h("label", { for: "nd-plan" }, "Import a route (.plan or GeoJSON)"), fileInput),
         h(
           "details",
           {},
           h("summary", {}, "Landing settings"),
-          h("div", { class: "row" }, this.visionInput, h("label", { for: "nd-vision" }, "Vision landing on the H marker")),
-          h("div", { class: "field" }, h("label", { for: "nd-notfound" }, "If the marker is not found"), this.notFoundSel),
-          h("div", { class: "field" }, h("label", { for: "nd-tolerance" }, "Drop tolerance (m from the marker)"), this.toleranceInput),
+          h(
+            "div",
+            { class: "row" },
+            this.visionInput,
+            h("label", { for: "nd-vision" }, "Vision landing on the H marker"),
+          ),
+          h(
+            "div",
+            { class: "field" },
+            h("label", { for: "nd-notfound" }, "If the marker is not found"),
+            this.notFoundSel,
+          ),
+          h(
+            "div",
+            { class: "field" },
+            h("label", { for: "nd-tolerance" }, "Drop tolerance (m from the marker)"),
+            this.toleranceInput,
+          ),
           h("div", { class: "field" }, h("label", { for: "nd-marker" }, "Marker size (m)"), this.markerSizeInput),
         ),
         this.zoneSlot,
         h("div", { class: "row" }, undoBtn, clearBtn, planBtn),
-        h("table", { class: "points", "aria-label": "Delivery points" },
-          h("thead", {}, h("tr", {}, ...["#", "Latitude", "Longitude", "Alt AMSL (m)", "Leg", ""].map((c) => h("th", {}, c)))),
+        h(
+          "table",
+          { class: "points", "aria-label": "Delivery points" },
+          h(
+            "thead",
+            {},
+            h("tr", {}, ...["#", "Latitude", "Longitude", "Alt AMSL (m)", "Leg", ""].map((c) => h("th", {}, c))),
+          ),
           this.pointsBody,
         ),
         this.summary,
@@ -142,7 +187,7 @@ export class NewDeliveryScreen implements Screen {
   destroy(): void {
     if (this.checkTimer !== null) clearTimeout(this.checkTimer);
     this.zoneLayer?.destroy();
-    this.unsubscribe.forEach((u) => u());
+    for (const u of this.unsubscribe) u();
     this.map?.remove();
   }
 
@@ -161,7 +206,9 @@ export class NewDeliveryScreen implements Screen {
       setChildren(
         this.parcelSel,
         h("option", { value: "" }, this.parcels.length ? "Choose a parcel…" : "No registered parcels"),
-        ...this.parcels.map((p) => h("option", { value: p.id }, `${p.tracking_code} · ${p.recipient_name} · ${p.weight_kg} kg`)),
+        ...this.parcels.map((p) =>
+          h("option", { value: p.id }, `${p.tracking_code} · ${p.recipient_name} · ${p.weight_kg} kg`),
+        ),
       );
       if (this.parcelId !== null) this.parcelSel.value = String(this.parcelId);
     } catch (err) {
@@ -310,13 +357,21 @@ export class NewDeliveryScreen implements Screen {
     this.layer.clearLayers();
     const issues = new Set(validateRoute(this.route, this.limits).map((i) => i.index));
     const v = this.vehicle();
-    if (v) L.marker([v.home.lat, v.home.lon], { icon: homeIcon(), title: `${v.name} home pad`, interactive: false }).addTo(this.layer);
+    if (v)
+      L.marker([v.home.lat, v.home.lon], { icon: homeIcon(), title: `${v.name} home pad`, interactive: false }).addTo(
+        this.layer,
+      );
     if (this.route.length > 1) {
-      L.polyline(this.route.map((p) => [p.lat, p.lon] as [number, number]), { color: "#1f5fbf", weight: 3, interactive: false }).addTo(this.layer);
+      L.polyline(
+        this.route.map((p) => [p.lat, p.lon] as [number, number]),
+        { color: "#1f5fbf", weight: 3, interactive: false },
+      ).addTo(this.layer);
     }
     for (const leg of violatingLegs(this.violations, this.route.length)) {
       const ends = [this.route[leg], this.route[leg + 1]].map((p) => [p.lat, p.lon] as [number, number]);
-      L.polyline(ends, { color: "#d32f2f", weight: 5, interactive: false, className: "leg-violation" }).addTo(this.layer);
+      L.polyline(ends, { color: "#d32f2f", weight: 5, interactive: false, className: "leg-violation" }).addTo(
+        this.layer,
+      );
     }
     this.route.forEach((p, i) => {
       const extra = `${issues.has(i) ? "invalid" : ""} ${this.selectedPoint === i ? "selected" : ""}`;

@@ -5,11 +5,11 @@ import { endpoints } from "../api/endpoints";
 import type { Parcel } from "../api/types";
 import type { AppContext } from "../app";
 import { fmtDateTime, humanize } from "../lib/format";
-import { h, setChildren } from "../ui/dom";
+import type { Screen } from "../router";
 import { confirmDialog } from "../ui/dialog";
+import { h, setChildren } from "../ui/dom";
 import { FormFields, input } from "../ui/form";
 import { PagedTable } from "../ui/pagedTable";
-import type { Screen } from "../router";
 
 const STATUSES = ["", "registered", "assigned", "in_flight", "delivered", "returned", "failed", "cancelled"];
 const CANCELLABLE = new Set(["registered", "assigned"]);
@@ -17,8 +17,15 @@ const CANCELLABLE = new Set(["registered", "assigned"]);
 export class ParcelsScreen implements Screen {
   readonly el: HTMLElement;
   private readonly fields = new FormFields();
-  private readonly search = input("search", { placeholder: "tracking code, name, address", "aria-label": "Search parcels" });
-  private readonly status = h("select", { "aria-label": "Filter by status" }, ...STATUSES.map((s) => h("option", { value: s }, s ? humanize(s) : "Any status")));
+  private readonly search = input("search", {
+    placeholder: "tracking code, name, address",
+    "aria-label": "Search parcels",
+  });
+  private readonly status = h(
+    "select",
+    { "aria-label": "Filter by status" },
+    ...STATUSES.map((s) => h("option", { value: s }, s ? humanize(s) : "Any status")),
+  );
   private readonly list: PagedTable<Parcel>;
   private readonly notice = h("div", { role: "status" });
   private debounce: ReturnType<typeof setTimeout> | undefined;
@@ -45,7 +52,9 @@ export class ParcelsScreen implements Screen {
       h("h2", {}, "Parcels"),
       ctx.canAct ? this.registerCard() : null,
       this.notice,
-      h("div", { class: "card" },
+      h(
+        "div",
+        { class: "card" },
         h("div", { class: "row" }, this.search, this.status, h("span", { class: "grow" }), ...this.list.controls),
         this.list.table,
       ),
@@ -88,7 +97,12 @@ export class ParcelsScreen implements Screen {
         form.reset();
         setChildren(
           this.notice,
-          h("p", { class: "card" }, `Registered parcel ${parcel.tracking_code}. `, h("a", { href: `#/deliveries/new?parcel=${parcel.id}` }, "Plan its delivery")),
+          h(
+            "p",
+            { class: "card" },
+            `Registered parcel ${parcel.tracking_code}. `,
+            h("a", { href: `#/deliveries/new?parcel=${parcel.id}` }, "Plan its delivery"),
+          ),
         );
         await this.list.reset();
       } catch (err) {
@@ -103,7 +117,14 @@ export class ParcelsScreen implements Screen {
   /** The form as the API expects it: numbers as numbers, empty optional numbers left out. */
   private body(): Record<string, unknown> {
     const out: Record<string, unknown> = {};
-    for (const name of ["recipient_name", "recipient_phone", "recipient_address", "sender_name", "sender_phone", "description"]) {
+    for (const name of [
+      "recipient_name",
+      "recipient_phone",
+      "recipient_address",
+      "sender_name",
+      "sender_phone",
+      "description",
+    ]) {
       out[name] = this.fields.value(name);
     }
     for (const name of ["weight_kg", "length_m", "width_m", "height_m"]) {
@@ -124,7 +145,16 @@ export class ParcelsScreen implements Screen {
     }
     if (this.ctx.canAct && CANCELLABLE.has(p.status)) {
       actions.push(
-        h("button", { type: "button", class: "btn danger", "aria-label": `Cancel parcel ${p.tracking_code}`, onclick: () => void this.cancel(p) }, "Cancel"),
+        h(
+          "button",
+          {
+            type: "button",
+            class: "btn danger",
+            "aria-label": `Cancel parcel ${p.tracking_code}`,
+            onclick: () => void this.cancel(p),
+          },
+          "Cancel",
+        ),
       );
     }
     return h(

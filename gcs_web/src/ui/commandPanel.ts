@@ -11,10 +11,10 @@ import type { LiveCommand } from "../generated/contracts";
 import {
   ACTION_KEY,
   ACTION_LABEL,
-  commandBlocker,
-  commandView,
   type CommandAction,
   type CommandStatus,
+  commandBlocker,
+  commandView,
   type Role,
 } from "../lib/commands";
 import { fmtClock } from "../lib/format";
@@ -106,7 +106,12 @@ export class CommandPanel {
   /** Show commands already known (from the delivery's detail). */
   load(commands: Command[]): void {
     for (const c of commands) {
-      this.commands.set(c.command_id, { action: c.action, status: c.status, message: c.result_message, at: c.issued_at });
+      this.commands.set(c.command_id, {
+        action: c.action,
+        status: c.status,
+        message: c.result_message,
+        at: c.issued_at,
+      });
     }
     this.renderStatus();
   }
@@ -122,7 +127,12 @@ export class CommandPanel {
       const known = this.commands.get(c.command_id);
       // A live result may already have arrived; never step back to pending.
       if (!known || known.status === "pending") {
-        this.commands.set(c.command_id, { action: c.action, status: c.status, message: c.result_message, at: c.issued_at });
+        this.commands.set(c.command_id, {
+          action: c.action,
+          status: c.status,
+          message: c.result_message,
+          at: c.issued_at,
+        });
       }
     } catch (err) {
       this.commands.set(`local-${Date.now()}`, {
@@ -161,7 +171,11 @@ export class CommandPanel {
       this.statusEl,
       ...latest.map((c) => {
         const view = commandView(c.action, c.status, c.message);
-        return h("div", { class: `cmd-status ${view.tone}`, "data-action": c.action, "data-status": c.status }, `${fmtClock(c.at)} ${view.text}`);
+        return h(
+          "div",
+          { class: `cmd-status ${view.tone}`, "data-action": c.action, "data-status": c.status },
+          `${fmtClock(c.at)} ${view.text}`,
+        );
       }),
     );
   }

@@ -45,7 +45,9 @@ export function confirmDialog(opts: ConfirmOptions): Promise<boolean> {
       { class: "dialog", role: "alertdialog", "aria-modal": "true", "aria-labelledby": titleId },
       h("h3", { id: titleId }, opts.title),
       h("p", {}, opts.message),
-      opts.key ? h("p", { class: "muted" }, `Press ${opts.key.toUpperCase()} again or the button to confirm; Escape cancels.`) : null,
+      opts.key
+        ? h("p", { class: "muted" }, `Press ${opts.key.toUpperCase()} again or the button to confirm; Escape cancels.`)
+        : null,
       h("div", { class: "row" }, h("span", { class: "grow" }), cancel, confirm),
     );
     const backdrop = h("div", { class: "dialog-backdrop" }, dialog);

@@ -1,7 +1,7 @@
 /** The pre-flight estimate of the route editor, against the chosen vehicle's limits. */
 
 import type { Parcel, UiConfig, Vehicle } from "../api/types";
-import { estimateDelivery, type Estimate, type FlightEnvelope } from "../lib/estimate";
+import { type Estimate, estimateDelivery, type FlightEnvelope } from "../lib/estimate";
 import { fmtDistance, fmtDuration, fmtNumber, fmtPercent } from "../lib/format";
 import type { Route, RouteLimits } from "../lib/route";
 import { h } from "./dom";
@@ -37,7 +37,10 @@ export function estimateView(
   landingAllowanceS: number,
 ): { estimate: Estimate; nodes: HTMLElement[] } {
   const e = estimateDelivery(route, envelopeOf(v, landingAllowanceS), batteryPct, parcel?.weight_kg ?? null);
-  const row = (label: string, value: string, key?: string) => [h("dt", {}, label), h("dd", { "data-estimate": key }, value)];
+  const row = (label: string, value: string, key?: string) => [
+    h("dt", {}, label),
+    h("dd", { "data-estimate": key }, value),
+  ];
   const nodes = [
     h("h3", {}, "Estimate"),
     h(
@@ -48,7 +51,10 @@ export function estimateView(
       ...row("Flight time (round trip)", fmtDuration(e.roundTripS), "time"),
       ...row("Usable flight time", `${fmtDuration(e.usableS)} (reserve ${fmtNumber(v.battery_reserve_pct, 0, "%")})`),
       ...row("Battery used", fmtPercent(e.batteryUsedPct), "battery"),
-      ...row("Battery on return", e.batteryAtEndPct === null ? "unknown (no live battery)" : fmtPercent(e.batteryAtEndPct)),
+      ...row(
+        "Battery on return",
+        e.batteryAtEndPct === null ? "unknown (no live battery)" : fmtPercent(e.batteryAtEndPct),
+      ),
       ...row("Payload", parcel ? `${parcel.weight_kg} kg of ${v.max_payload_kg} kg` : "—"),
     ),
     ...e.problems.map((m) => h("p", { class: "problem" }, m)),

@@ -11,7 +11,6 @@ import type { UiConfig } from "../api/types";
 import { fmtLatLon } from "../lib/format";
 import { gridSpacingDeg } from "../lib/grid";
 
-
 /** A canvas grid of meridians and parallels, spacing chosen for the zoom (labels: GridLabels). */
 class GridLayer extends L.GridLayer {
   override createTile(coords: L.Coords): HTMLCanvasElement {

@@ -5,7 +5,7 @@
  */
 
 import { fmtDistance } from "../lib/format";
-import { legs, movePoint, pointLabel, pointRole, removePoint, setAltitude, type Route } from "../lib/route";
+import { legs, movePoint, pointLabel, pointRole, type Route, removePoint, setAltitude } from "../lib/route";
 import { h, setChildren } from "./dom";
 
 export interface PointTableOptions {
@@ -31,7 +31,12 @@ export function drawPointTable(body: HTMLElement, o: PointTableOptions): void {
   const { route, edit } = o;
   const legList = legs(route);
   const coord = (i: number, key: "lat" | "lon", label: string) => {
-    const el = h("input", { type: "number", step: "0.000001", value: route[i][key].toFixed(7), "aria-label": `${label} of point ${i + 1}` });
+    const el = h("input", {
+      type: "number",
+      step: "0.000001",
+      value: route[i][key].toFixed(7),
+      "aria-label": `${label} of point ${i + 1}`,
+    });
     el.disabled = !o.editable;
     el.addEventListener("change", () => {
       const p = route[i];
@@ -41,17 +46,36 @@ export function drawPointTable(body: HTMLElement, o: PointTableOptions): void {
     return el;
   };
   const rows = route.map((p, i) => {
-    const alt = h("input", { id: altitudeFieldId(i), type: "number", step: "0.5", value: p.alt_amsl.toFixed(1), "aria-label": `Altitude of point ${i + 1} (m AMSL)` });
+    const alt = h("input", {
+      id: altitudeFieldId(i),
+      type: "number",
+      step: "0.5",
+      value: p.alt_amsl.toFixed(1),
+      "aria-label": `Altitude of point ${i + 1} (m AMSL)`,
+    });
     alt.disabled = !o.editable;
     alt.addEventListener("change", () => edit((r) => setAltitude(r, i, Number(alt.value))));
-    const del = h("button", { type: "button", class: "btn", "aria-label": `Delete point ${i + 1}`, onclick: () => edit((r) => removePoint(r, i)) }, "✕");
+    const del = h(
+      "button",
+      {
+        type: "button",
+        class: "btn",
+        "aria-label": `Delete point ${i + 1}`,
+        onclick: () => edit((r) => removePoint(r, i)),
+      },
+      "✕",
+    );
     del.disabled = !o.editable;
     const leg = i > 0 ? legList[i - 1] : null;
     const problems = o.problems.get(i);
     return [
       h(
         "tr",
-        { class: `${problems ? "invalid" : ""} ${o.selected === i ? "selected" : ""}`, "data-point": i + 1, title: pointLabel(route, i) },
+        {
+          class: `${problems ? "invalid" : ""} ${o.selected === i ? "selected" : ""}`,
+          "data-point": i + 1,
+          title: pointLabel(route, i),
+        },
         h("td", {}, `${i + 1}`, h("div", { class: "muted" }, pointRole(route, i))),
         h("td", {}, coord(i, "lat", "Latitude")),
         h("td", {}, coord(i, "lon", "Longitude")),

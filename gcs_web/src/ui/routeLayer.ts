@@ -46,7 +46,12 @@ export class RouteLayer {
       }).addTo(this.group);
     });
     if (home) {
-      L.marker([home.lat, home.lon], { icon: homeIcon(), title: `${label}Home pad`, alt: "Home pad", keyboard: false }).addTo(this.group);
+      L.marker([home.lat, home.lon], {
+        icon: homeIcon(),
+        title: `${label}Home pad`,
+        alt: "Home pad",
+        keyboard: false,
+      }).addTo(this.group);
     }
   }
 

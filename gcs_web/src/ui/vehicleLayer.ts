@@ -5,8 +5,8 @@
  */
 
 import L from "leaflet";
-import type { LiveStore, VehicleLive } from "../live/store";
 import { isLandingPhase, stateGroup } from "../lib/stateStyle";
+import type { LiveStore, VehicleLive } from "../live/store";
 
 interface Drawn {
   marker: L.Marker;
@@ -92,7 +92,12 @@ export class VehicleLayer {
     if (!d) {
       const name = this.nameOf(v.id);
       const marker = new VehicleMarker(pos, {
-        icon: L.divIcon({ className: "veh-icon", html: `${ARROW}<span class="label"></span>`, iconSize: [30, 30], iconAnchor: [15, 15] }),
+        icon: L.divIcon({
+          className: "veh-icon",
+          html: `${ARROW}<span class="label"></span>`,
+          iconSize: [30, 30],
+          iconAnchor: [15, 15],
+        }),
         keyboard: true,
         title: name,
         alt: `Vehicle ${name}`,

@@ -115,10 +115,22 @@ export class VehiclePanel {
     set("inair", yesNo(t?.in_air));
     set("amsl", fmtAltitude(t?.alt_amsl_m));
     // Range finder when in range (roof or ground below), else height above home.
-    set("agl", t?.range_m != null ? `${fmtAltitude(t.range_m)} (range)` : t?.alt_rel_m != null ? `${fmtAltitude(t.alt_rel_m)} (home)` : DASH);
+    set(
+      "agl",
+      t?.range_m != null
+        ? `${fmtAltitude(t.range_m)} (range)`
+        : t?.alt_rel_m != null
+          ? `${fmtAltitude(t.alt_rel_m)} (home)`
+          : DASH,
+    );
     const gs = t?.vel_n_m_s != null && t?.vel_e_m_s != null ? Math.hypot(t.vel_n_m_s, t.vel_e_m_s) : null;
     set("gs", fmtSpeed(gs));
-    set("vs", t?.vel_d_m_s != null ? `${fmtSpeed(-t.vel_d_m_s)} ${-t.vel_d_m_s > 0.05 ? "↑" : -t.vel_d_m_s < -0.05 ? "↓" : ""}`.trim() : DASH);
+    set(
+      "vs",
+      t?.vel_d_m_s != null
+        ? `${fmtSpeed(-t.vel_d_m_s)} ${-t.vel_d_m_s > 0.05 ? "↑" : -t.vel_d_m_s < -0.05 ? "↓" : ""}`.trim()
+        : DASH,
+    );
     set("hdg", fmtHeading(t?.heading_rad ?? t?.yaw_rad));
     const fix = t?.gps_fix;
     set("gps", fix ? `${fix.toUpperCase()} · ${t?.gps_satellites ?? DASH} sats` : DASH, fix === "none" || fix === "2d");

@@ -28,7 +28,10 @@ export class ZoneLayer {
       const g = zone.geometry;
       const shape =
         g.type === "polygon"
-          ? L.polygon(g.vertices.map((v) => [v.lat, v.lon] as [number, number]), style)
+          ? L.polygon(
+              g.vertices.map((v) => [v.lat, v.lon] as [number, number]),
+              style,
+            )
           : L.circle([g.center.lat, g.center.lon], { ...style, radius: g.radius_m });
       shape.bindTooltip(zoneTitle(zone), { sticky: true });
       shape.addTo(this.group);

@@ -51,7 +51,12 @@ export class ZonePanel {
             h("div", { class: "field" }, h("label", { for: "zone-name" }, "Zone name"), this.nameInput),
             h("div", { class: "field" }, h("label", { for: "zone-kind" }, "Zone kind"), this.kindSel),
             h("div", { class: "field" }, h("label", { for: "zone-floor" }, "Zone floor (m AMSL)"), this.floorInput),
-            h("div", { class: "field" }, h("label", { for: "zone-ceiling" }, "Zone ceiling (m AMSL)"), this.ceilingInput),
+            h(
+              "div",
+              { class: "field" },
+              h("label", { for: "zone-ceiling" }, "Zone ceiling (m AMSL)"),
+              this.ceilingInput,
+            ),
             h("div", { class: "row" }, this.drawBtn, this.saveBtn),
             this.status,
             h("div", { class: "field" }, h("label", { for: "zone-fence" }, "Import a fence (.plan)"), fenceInput),
@@ -126,7 +131,10 @@ export class ZonePanel {
       setChildren(this.status, `${file.name}: ${imported.zones.length} fence zones stored.`);
       if (imported.route) this.onRoute(imported.route.points);
     } catch (err) {
-      setChildren(this.status, h("span", { class: "problem" }, `${file.name}: ${err instanceof Error ? err.message : String(err)}`));
+      setChildren(
+        this.status,
+        h("span", { class: "problem" }, `${file.name}: ${err instanceof Error ? err.message : String(err)}`),
+      );
     }
     input.value = "";
   }
