@@ -80,6 +80,26 @@ class AgentState(StrEnum):
     FAILED = "failed"
 
 
+#: Agent states that end a delivery: nothing more happens in them.
+TERMINAL_STATES = frozenset({AgentState.COMPLETED, AgentState.ABORTED, AgentState.FAILED})
+#: Agent states in which the agent is flying the vehicle (or has it in the air). ``HOLD``
+#: is kept apart: it pauses any of them, with the vehicle still in the air.
+AIRBORNE_STATES = frozenset(
+    {
+        AgentState.TAKEOFF,
+        AgentState.ENROUTE,
+        AgentState.APPROACH,
+        AgentState.PRECISION_LANDING,
+        AgentState.POSITION_LANDING,
+        AgentState.RETURN_TAKEOFF,
+        AgentState.RETURNING,
+        AgentState.HOME_LANDING,
+        AgentState.EMERGENCY_LANDING,
+        AgentState.RETURN_HOME,
+    }
+)
+
+
 class EventKind(StrEnum):
     STATE_CHANGED = "state_changed"
     PREFLIGHT = "preflight"  # pre-flight check results

@@ -25,7 +25,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 from datetime import datetime
 
-from skydrop_contracts.enums import AgentState, DeliveryStatus, EventKind, ParcelStatus
+from skydrop_contracts.enums import (
+    AIRBORNE_STATES,
+    AgentState,
+    DeliveryStatus,
+    EventKind,
+    ParcelStatus,
+)
 
 from ..models import Delivery
 from ..models.base import JsonDict
@@ -45,23 +51,8 @@ _RANK = {
     DeliveryStatus.IN_FLIGHT: 2,
     DeliveryStatus.RETURNING: 3,
 }
-_FLYING = frozenset(
-    {
-        AgentState.TAKEOFF,
-        AgentState.ENROUTE,
-        AgentState.APPROACH,
-        AgentState.PRECISION_LANDING,
-        AgentState.POSITION_LANDING,
-        AgentState.LANDED,
-        AgentState.RELEASING,
-        AgentState.RETURN_TAKEOFF,
-        AgentState.RETURNING,
-        AgentState.HOME_LANDING,
-        AgentState.HOLD,
-        AgentState.EMERGENCY_LANDING,
-        AgentState.RETURN_HOME,
-    }
-)
+#: The vehicle is out on the delivery: in the air, holding, or down at the drop point.
+_FLYING = AIRBORNE_STATES | {AgentState.HOLD, AgentState.LANDED, AgentState.RELEASING}
 
 
 @dataclass(frozen=True, slots=True)

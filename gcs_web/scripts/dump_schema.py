@@ -1,8 +1,8 @@
 """Print the JSON Schema the UI's TypeScript types are generated from.
 
 Everything the browser reads: the live stream (``skydrop_contracts.live``: its
-messages embed the agent's ``Telemetry`` and ``GeoPoint``), the shared enumerations,
-and the REST API's request and response bodies (the GCS's OpenAPI components). Run by
+messages embed the agent's ``Telemetry`` and ``GeoPoint``), the shared enumerations
+and agent-state sets, and the REST API's request and response bodies (the GCS's OpenAPI components). Run by
 ``npm run gen:types``; the test ``tests/ui/test_generated_types.py`` fails when the
 committed types are out of date.
 """
@@ -70,6 +70,17 @@ def _api_schemas() -> tuple[dict[str, Any], set[str]]:
     return json.loads(text), requests
 
 
+#: The agent-state sets the UI reasons with, as string enumerations (gen-types.mjs gives
+#: each enumeration a runtime list of its values too).
+_STATE_SETS = {
+    "AirborneState": (
+        enums.AIRBORNE_STATES,
+        "Agent states in which the agent is flying the vehicle (``hold`` is kept apart).",
+    ),
+    "TerminalState": (enums.TERMINAL_STATES, "Agent states that end a delivery."),
+}
+
+
 def schema() -> dict[str, Any]:
     frame = live.LIVE_FRAME.json_schema(mode="serialization", ref_template="#/$defs/{model}")
     subscribe = live.LiveSubscribe.model_json_schema(ref_template="#/$defs/{model}")
@@ -85,6 +96,13 @@ def schema() -> dict[str, Any]:
             defs.setdefault(
                 name, {"title": name, "type": "string", "enum": [m.value for m in value]}
             )
+    for name, (members, description) in _STATE_SETS.items():
+        defs[name] = {
+            "title": name,
+            "description": description,
+            "type": "string",
+            "enum": [m.value for m in enums.AgentState if m in members],
+        }
     # One root that reaches every definition, so the generator emits all of them.
     return {
         "$schema": "https://json-schema.org/draft/2020-12/schema",

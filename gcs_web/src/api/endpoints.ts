@@ -3,13 +3,13 @@
 import type {
   DeliveryCreate,
   GeoPoint,
+  OperatorAction,
   PageZoneOut,
   RoutePlanIn,
   ZoneImportOut,
   ZoneIn,
   ZoneOut,
 } from "../generated/contracts";
-import type { CommandAction } from "../lib/commands";
 import type { Api, Query } from "./client";
 import type {
   Command,
@@ -45,7 +45,7 @@ export const endpoints = {
   createDelivery: (api: Api, body: DeliveryCreate) => api.post<Delivery>("/api/deliveries", body),
   cancelDelivery: (api: Api, id: number) => api.post<Delivery>(`/api/deliveries/${id}/cancel`),
   startDelivery: (api: Api, id: number) => api.post<StartOut>(`/api/deliveries/${id}/start`),
-  command: (api: Api, id: number, action: Exclude<CommandAction, "start">) =>
+  command: (api: Api, id: number, action: OperatorAction) =>
     api.post<Command>(`/api/deliveries/${id}/commands`, { action }),
   /** Delivery points of a QGroundControl .plan or GeoJSON file, read and shape-checked by the GCS. */
   importRoute: (api: Api, kind: "plan" | "geojson", document: unknown) =>

@@ -2,6 +2,7 @@
 
 export type SkydropContracts =
   | AgentState
+  | AirborneState
   | ApplyOut
   | ApplyRequest
   | AssignmentIn
@@ -68,6 +69,7 @@ export type SkydropContracts =
   | SnapshotRequested
   | StartOut
   | Telemetry
+  | TerminalState
   | TrackPointOut
   | UiConfigOut
   | UnplacedOut
@@ -105,6 +107,20 @@ export type AgentState =
   | "return_home"
   | "aborted"
   | "failed";
+/**
+ * Agent states in which the agent is flying the vehicle (``hold`` is kept apart).
+ */
+export type AirborneState =
+  | "takeoff"
+  | "enroute"
+  | "approach"
+  | "precision_landing"
+  | "position_landing"
+  | "return_takeoff"
+  | "returning"
+  | "home_landing"
+  | "emergency_landing"
+  | "return_home";
 export type CommandAction = "start" | "hold" | "resume" | "land" | "return_home" | "abort";
 /**
  * Commands an operator sends to a delivery under way (``start`` has its own endpoint).
@@ -166,6 +182,10 @@ export type LiveFrame = (
 )[];
 export type Role = "admin" | "operator" | "viewer";
 export type ZoneKind = "keep_out" | "keep_in" | "obstacle";
+/**
+ * Agent states that end a delivery.
+ */
+export type TerminalState = "completed" | "aborted" | "failed";
 
 export interface ApplyOut {
   /**
@@ -1078,3 +1098,101 @@ export interface ZoneIn {
   name: string;
   reason?: string;
 }
+
+export const AgentStateValues: readonly AgentState[] = [
+  "idle",
+  "ready",
+  "takeoff",
+  "enroute",
+  "approach",
+  "precision_landing",
+  "position_landing",
+  "landed",
+  "releasing",
+  "return_takeoff",
+  "returning",
+  "home_landing",
+  "completed",
+  "hold",
+  "emergency_landing",
+  "return_home",
+  "aborted",
+  "failed",
+];
+export const AirborneStateValues: readonly AirborneState[] = [
+  "takeoff",
+  "enroute",
+  "approach",
+  "precision_landing",
+  "position_landing",
+  "return_takeoff",
+  "returning",
+  "home_landing",
+  "emergency_landing",
+  "return_home",
+];
+export const CommandActionValues: readonly CommandAction[] = [
+  "start",
+  "hold",
+  "resume",
+  "land",
+  "return_home",
+  "abort",
+];
+export const CommandStatusValues: readonly CommandStatus[] = ["pending", "succeeded", "failed", "timed_out"];
+export const DeliveryStatusValues: readonly DeliveryStatus[] = [
+  "planned",
+  "starting",
+  "in_flight",
+  "returning",
+  "completed",
+  "returned",
+  "aborted",
+  "failed",
+  "cancelled",
+];
+export const EventKindValues: readonly EventKind[] = [
+  "state_changed",
+  "preflight",
+  "mission_uploaded",
+  "waypoint_reached",
+  "marker_detected",
+  "marker_lost",
+  "marker_reacquired",
+  "landing_estimate",
+  "landing_decision",
+  "landed",
+  "drop_decision",
+  "parcel_released",
+  "delivery_confirmed",
+  "landing_result",
+  "external_mode_change",
+  "geofence_breach",
+  "obstacle_detected",
+  "gcs_link",
+  "autopilot_link",
+  "warning",
+  "error",
+];
+export const GpsFixValues: readonly GpsFix[] = ["none", "2d", "3d", "dgps", "rtk_float", "rtk_fixed"];
+export const OperatorActionValues: readonly OperatorAction[] = [
+  "hold",
+  "resume",
+  "land",
+  "return_home",
+  "abort",
+];
+export const OpsStatusValues: readonly OpsStatus[] = ["available", "in_flight", "turnaround", "maintenance"];
+export const ParcelStatusValues: readonly ParcelStatus[] = [
+  "registered",
+  "assigned",
+  "in_flight",
+  "delivered",
+  "returned",
+  "failed",
+  "cancelled",
+];
+export const RoleValues: readonly Role[] = ["admin", "operator", "viewer"];
+export const TerminalStateValues: readonly TerminalState[] = ["completed", "aborted", "failed"];
+export const VehicleStatusValues: readonly VehicleStatus[] = ["offline", "stale", "online"];
+export const ZoneKindValues: readonly ZoneKind[] = ["keep_out", "keep_in", "obstacle"];

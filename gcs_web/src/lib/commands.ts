@@ -3,27 +3,20 @@
  * real result (skydrop_contracts.enums.CommandStatus) is shown.
  */
 
-export type CommandAction = "start" | "hold" | "resume" | "land" | "return_home" | "abort";
-export type CommandStatus = "pending" | "succeeded" | "failed" | "timed_out";
-export type Role = "admin" | "operator" | "viewer";
+import {
+  type AgentState,
+  AirborneStateValues,
+  type CommandAction,
+  type CommandStatus,
+  type Role,
+  TerminalStateValues,
+} from "../generated/contracts";
 
-/** Agent states in which the vehicle is (or may be) in the air. */
-export const AIRBORNE_STATES: ReadonlySet<string> = new Set([
-  "takeoff",
-  "enroute",
-  "approach",
-  "precision_landing",
-  "position_landing",
-  "return_takeoff",
-  "returning",
-  "home_landing",
-  "hold",
-  "emergency_landing",
-  "return_home",
-]);
+/** Agent states in which the vehicle is (or may be) in the air: the agent flies it, or holds. */
+export const AIRBORNE_STATES: ReadonlySet<string> = new Set<AgentState>([...AirborneStateValues, "hold"]);
 
 /** States that end a delivery: nothing more to command. */
-export const FINAL_STATES: ReadonlySet<string> = new Set(["completed", "aborted", "failed"]);
+export const FINAL_STATES: ReadonlySet<string> = new Set<AgentState>(TerminalStateValues);
 
 export const ACTION_LABEL: Record<CommandAction, string> = {
   start: "Start delivery",

@@ -4,18 +4,9 @@
  * Latitude/longitude in degrees, altitudes AMSL in metres, bearings in radians from north.
  */
 
+import type { GeoPoint, LatLon } from "../generated/contracts";
+
 export const EARTH_RADIUS_M = 6_371_000;
-
-export interface GeoPoint {
-  lat: number;
-  lon: number;
-  alt_amsl: number;
-}
-
-export interface LatLon {
-  lat: number;
-  lon: number;
-}
 
 const RAD = Math.PI / 180;
 

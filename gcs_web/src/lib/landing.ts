@@ -12,7 +12,8 @@
  * `estimate` GeoPoint), `height_m`, optionally `truth` (a GeoPoint).
  */
 
-import { type LatLon, project } from "./geo";
+import type { LatLon } from "../generated/contracts";
+import { project } from "./geo";
 
 /** Estimates at or below this height form the reference position (the paper's 0–0.5 m). */
 export const REFERENCE_MAX_HEIGHT_M = 0.5;

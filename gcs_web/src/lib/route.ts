@@ -4,7 +4,8 @@
  * route so the editor can undo and the map can diff.
  */
 
-import { distance3dM, distanceM, type GeoPoint, isValidLatLon } from "./geo";
+import type { GeoPoint } from "../generated/contracts";
+import { distance3dM, distanceM, isValidLatLon } from "./geo";
 
 /** Route rules the GCS enforces (GET /api/config → route limits), mirrored for instant feedback. */
 export interface RouteLimits {

@@ -1,8 +1,10 @@
 /** Colour group of an agent state on the map and in panels (one palette everywhere). */
 
+import type { AgentState } from "../generated/contracts";
+
 export type StateGroup = "idle" | "flying" | "landing" | "hold" | "emergency" | "bad";
 
-const GROUP: Record<string, StateGroup> = {
+const GROUP: Record<AgentState, StateGroup> = {
   idle: "idle",
   ready: "idle",
   completed: "idle",
@@ -24,7 +26,7 @@ const GROUP: Record<string, StateGroup> = {
 };
 
 export function stateGroup(state: string | null | undefined): StateGroup {
-  return (state && GROUP[state]) || "idle";
+  return (state && GROUP[state as AgentState]) || "idle";
 }
 
 /** States in which the landing estimate of the marker is worth drawing. */

@@ -3,7 +3,8 @@
  * projection the 3-D trajectory view (the paper's Figure 9) draws it with.
  */
 
-import { type GeoPoint, type LatLon, project } from "./geo";
+import type { GeoPoint, LatLon } from "../generated/contracts";
+import { project } from "./geo";
 
 export interface Enu {
   e: number;

@@ -6,10 +6,12 @@
  * until acknowledged, the latest of a kind replacing the one before.
  */
 
+import type { EventKind } from "../generated/contracts";
+
 export type AlarmKind = "gcs_link" | "autopilot_link" | "live_stream" | EventAlarmKind;
 
 /** Agent event kinds that are alarms. */
-export const EVENT_ALARMS = ["geofence_breach", "obstacle_detected"] as const;
+export const EVENT_ALARMS = ["geofence_breach", "obstacle_detected"] as const satisfies readonly EventKind[];
 export type EventAlarmKind = (typeof EVENT_ALARMS)[number];
 
 export function isEventAlarm(kind: string): kind is EventAlarmKind {

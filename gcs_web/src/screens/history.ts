@@ -3,23 +3,13 @@
 import { endpoints } from "../api/endpoints";
 import type { DeliverySummary } from "../api/types";
 import type { AppContext } from "../app";
+import { DeliveryStatusValues } from "../generated/contracts";
 import { fmtDateTime, fmtDistance, fmtNumber, humanize } from "../lib/format";
 import type { Screen } from "../router";
 import { h, setChildren } from "../ui/dom";
 import { PagedTable } from "../ui/pagedTable";
 
-const STATUSES = [
-  "",
-  "planned",
-  "starting",
-  "in_flight",
-  "returning",
-  "completed",
-  "returned",
-  "aborted",
-  "failed",
-  "cancelled",
-];
+const STATUSES = ["", ...DeliveryStatusValues];
 
 /** A date input's day as the ISO instant of its local midnight (or the next one for "to"). */
 export function dayBound(value: string, end: boolean): string | null {

@@ -4,6 +4,7 @@ import { ApiError } from "../api/client";
 import { endpoints } from "../api/endpoints";
 import type { Parcel } from "../api/types";
 import type { AppContext } from "../app";
+import { type ParcelStatus, ParcelStatusValues } from "../generated/contracts";
 import { fmtDateTime, humanize } from "../lib/format";
 import type { Screen } from "../router";
 import { confirmDialog } from "../ui/dialog";
@@ -11,8 +12,8 @@ import { h, setChildren } from "../ui/dom";
 import { FormFields, input } from "../ui/form";
 import { PagedTable } from "../ui/pagedTable";
 
-const STATUSES = ["", "registered", "assigned", "in_flight", "delivered", "returned", "failed", "cancelled"];
-const CANCELLABLE = new Set(["registered", "assigned"]);
+const STATUSES = ["", ...ParcelStatusValues];
+const CANCELLABLE: ReadonlySet<ParcelStatus> = new Set(["registered", "assigned"]);
 
 export class ParcelsScreen implements Screen {
   readonly el: HTMLElement;

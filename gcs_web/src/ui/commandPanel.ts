@@ -7,16 +7,8 @@
  */
 
 import type { Command } from "../api/types";
-import type { LiveCommand } from "../generated/contracts";
-import {
-  ACTION_KEY,
-  ACTION_LABEL,
-  type CommandAction,
-  type CommandStatus,
-  commandBlocker,
-  commandView,
-  type Role,
-} from "../lib/commands";
+import type { CommandAction, CommandStatus, LiveCommand, Role } from "../generated/contracts";
+import { ACTION_KEY, ACTION_LABEL, commandBlocker, commandView } from "../lib/commands";
 import { fmtClock } from "../lib/format";
 import { confirmDialog } from "./dialog";
 import { h, setChildren } from "./dom";
