@@ -51,6 +51,9 @@ class Drone:
     vehicle: Vehicle
     autopilot: Autopilot
     agent: Agent
+    #: Its delivery: the demo's route on the simulator; on an external autopilot a flat route
+    #: from where the vehicle stands (an earlier scenario may have landed it elsewhere).
+    route: list[GeoPoint]
 
     @property
     def processes(self) -> list[Any]:
@@ -83,48 +86,57 @@ async def launch(
     """A registered vehicle, its autopilot (sim, or the external one) and its agent, online.
 
     ``external_ok``: the scenario can fly the external autopilot when there is one
-    (``SKYDROP_E2E_AUTOPILOT``); ``world`` is then what its camera sees (default: pads on
-    ``delivery_route()``'s ends, see ``external_world``).
+    (``SKYDROP_E2E_AUTOPILOT``); ``world`` is then what its camera sees (default: pads on the
+    ends of the drone's ``route``, see ``external_world``).
     """
     if external_ok and EXTERNAL:
-        home = external_home()
-        autopilot = await system.start_autopilot(
-            world=world or external_world(system, delivery_route())
-        )
+        camera_world = world or system.root / "external_world.toml"
+        autopilot = await system.start_autopilot(world=camera_world)
+        home = await where_it_stands(autopilot)
+        route = flat_route(home)
+        if world is None:
+            write_external_world(camera_world, route)
     else:
         args = list(sim_args)
         if home is not None:
             args += ["--home", f"{home.lat},{home.lon}"]
         autopilot = await system.start_sim(name, extra=args)
+        route = default_route()
     vehicle = await gcs.add_vehicle(name, home)
     link_url = (
         gcs.agent_link_url if proxy is None else f"ws://127.0.0.1:{proxy.port}/api/agent/link"
     )
     agent = await system.start_agent(vehicle, autopilot, link_url, **agent_settings)
     await gcs.wait_vehicle_online(vehicle.id)
-    return Drone(vehicle, autopilot, agent)
+    return Drone(vehicle, autopilot, agent, route)
 
 
 def external_home() -> GeoPoint:
+    """The external autopilot's home at boot: the origin of its local frame."""
     raw = os.environ.get("SKYDROP_E2E_AUTOPILOT_HOME", "47.397742,8.545594,489.4")
     lat, lon, alt = (float(v) for v in raw.split(","))
     return GeoPoint(lat=lat, lon=lon, alt_amsl=alt)
 
 
-def delivery_route() -> list[GeoPoint]:
-    """A single vehicle's delivery: the demo's route on the simulator, ``flat_route`` from an
-    external autopilot's home."""
-    return flat_route(external_home()) if EXTERNAL else default_route()
+async def where_it_stands(autopilot: Autopilot) -> GeoPoint:
+    """Where an external autopilot's vehicle stands now, on the flat ground of its boot home.
+
+    Scenarios run one after another on one PX4, and one that lands away from its start (a
+    "land now") leaves the vehicle there: the next delivery starts where it stands.
+    """
+    home = external_home()
+    north, east, _ = (await truth(autopilot))["position_ned_m"]
+    lat, lon = LocalProjection.at(home).reproject(north, east)
+    return GeoPoint(lat=lat, lon=lon, alt_amsl=home.alt_amsl)
 
 
-def external_world(system: System, route: Sequence[GeoPoint]) -> Path:
+def write_external_world(path: Path, route: Sequence[GeoPoint]) -> None:
     """For an external autopilot: flat ground at its home with H pads on dp_1 and dp_n.
 
     PX4 SIH has no camera; the agent renders this world from the pose PX4 reports
     (``render://``), so the vision landing runs against PX4 as it does on the simulator.
     """
     home, dest = route[0], route[-1]
-    path = system.root / "external_world.toml"
     path.write_text(
         f"[origin]\nlat = {home.lat}\nlon = {home.lon}\nground_alt_amsl = {home.alt_amsl}\n\n"
         f'[[markers]]\nname = "home"\nlat = {home.lat}\nlon = {home.lon}\n'
@@ -132,7 +144,6 @@ def external_world(system: System, route: Sequence[GeoPoint]) -> Path:
         f'[[markers]]\nname = "destination"\nlat = {dest.lat}\nlon = {dest.lon}\n'
         'heading_deg = 30.0\nsize_m = 1.5\ndesign = "h_square"\n'
     )
-    return path
 
 
 def flat_route(home: GeoPoint) -> list[GeoPoint]:

@@ -14,7 +14,6 @@ from tests.support.system import Gcs, System
 from .conftest import (
     FLIGHT_TIMEOUT_S,
     Drone,
-    delivery_route,
     horizontal,
     launch,
     nav_state_reached,
@@ -55,7 +54,7 @@ async def enroute(gcs: Gcs, drone: Drone) -> tuple[dict[str, Any], list[float]]:
     at while its home moves to wherever it last armed (tests run one after another on it).
     """
     home = (await truth(drone.autopilot))["position_ned_m"]
-    delivery = await gcs.plan_delivery(drone.vehicle.id, delivery_route())
+    delivery = await gcs.plan_delivery(drone.vehicle.id, drone.route)
     await gcs.start(delivery["id"])
     await gcs.wait_agent_state(delivery["id"], "enroute", 60, drone.processes)
     assert await moved(drone, home, ALONG_M, 60), "it never left home"
@@ -184,7 +183,7 @@ async def test_home_stays_the_base_for_back_to_back_deliveries(system: System, g
     would switch to it) lands at dp_1, not on the roof."""
     drone = await launch(system, gcs, "drone-1", external_ok=True)
     home = (await truth(drone.autopilot))["position_ned_m"]
-    first = await gcs.plan_delivery(drone.vehicle.id, delivery_route())
+    first = await gcs.plan_delivery(drone.vehicle.id, drone.route)
     await gcs.start(first["id"])
     done = await gcs.wait_delivery(
         first["id"],
@@ -198,7 +197,7 @@ async def test_home_stays_the_base_for_back_to_back_deliveries(system: System, g
     assert horizontal(at_base["position_ned_m"], home) < 3.0, at_base
 
     async with pilot_link(drone) as pilot:
-        second = await gcs.plan_delivery(drone.vehicle.id, delivery_route())
+        second = await gcs.plan_delivery(drone.vehicle.id, drone.route)
         await gcs.start(second["id"])
         await gcs.wait_agent_state(second["id"], "returning", FLIGHT_TIMEOUT_S, drone.processes)
         roof = (await truth(drone.autopilot))["position_ned_m"]

@@ -15,7 +15,6 @@ from .conftest import (
     EXTERNAL,
     FLIGHT_TIMEOUT_S,
     assert_events_once_and_complete,
-    delivery_route,
     kinds,
     launch,
     states,
@@ -52,8 +51,8 @@ def distance_to_route_m(point: GeoPoint, route: list[GeoPoint]) -> float:
 
 
 async def test_full_delivery_through_the_rest_api(system: System, gcs: Gcs) -> None:
-    route = delivery_route()
     drone = await launch(system, gcs, "drone-1", external_ok=True)
+    route = drone.route
     delivery = await gcs.plan_delivery(drone.vehicle.id, route)
     started = await gcs.start(delivery["id"])
     assert started["command"]["status"] == "pending"

@@ -17,7 +17,6 @@ from tests.support.tcp_proxy import TcpProxy
 from .conftest import (
     FLIGHT_TIMEOUT_S,
     assert_events_once_and_complete,
-    delivery_route,
     horizontal,
     launch,
     nav_state_reached,
@@ -34,7 +33,7 @@ async def test_link_cut_for_20_s_mid_flight_loses_no_event(system: System, gcs: 
     proxy = await TcpProxy.start("127.0.0.1", gcs.port)
     try:
         drone = await launch(system, gcs, "drone-1", proxy=proxy, external_ok=True)
-        delivery = await gcs.plan_delivery(drone.vehicle.id, delivery_route())
+        delivery = await gcs.plan_delivery(drone.vehicle.id, drone.route)
         await gcs.start(delivery["id"])
         await gcs.wait_agent_state(delivery["id"], "enroute", 60, drone.processes)
         proxy.cut()
@@ -69,7 +68,7 @@ async def test_link_cut_for_20_s_mid_flight_loses_no_event(system: System, gcs: 
 
 async def test_gcs_restart_mid_delivery_loses_nothing(system: System, gcs: Gcs) -> None:
     drone = await launch(system, gcs, "drone-1", external_ok=True)
-    delivery = await gcs.plan_delivery(drone.vehicle.id, delivery_route())
+    delivery = await gcs.plan_delivery(drone.vehicle.id, drone.route)
     await gcs.start(delivery["id"])
     await gcs.wait_agent_state(delivery["id"], "enroute", 60, drone.processes)
     await gcs.restart(downtime_s=3.0)
@@ -86,7 +85,7 @@ async def test_gcs_restart_mid_delivery_loses_nothing(system: System, gcs: Gcs) 
 
 async def test_agent_restart_mid_flight_holds_and_reports(system: System, gcs: Gcs) -> None:
     drone = await launch(system, gcs, "drone-1", external_ok=True)
-    delivery = await gcs.plan_delivery(drone.vehicle.id, delivery_route())
+    delivery = await gcs.plan_delivery(drone.vehicle.id, drone.route)
     await gcs.start(delivery["id"])
     await gcs.wait_agent_state(delivery["id"], "enroute", 60, drone.processes)
     await system.restart_agent(drone.agent, crash=True)
