@@ -28,18 +28,12 @@ from pathlib import Path
 
 from pymavlink import mavutil
 
+from drone_agent.sim.autopilot.modes import NavState
 from skydrop_contracts.geo import GeoPoint, LocalProjection
 from tests.support.system import Gcs, System, default_route
 
 TARGET_P95_MS = 300.0
 POLL_S = 0.02
-PX4_AUTO = 4
-PX4_AUTO_MISSION = 4
-PX4_AUTO_LOITER = 3
-
-
-def px4_mode(main: int, sub: int) -> int:
-    return (main << 16) | (sub << 24)
 
 
 class ModeWatcher(threading.Thread):
@@ -124,13 +118,13 @@ async def run(rounds: int) -> dict[str, object]:
                 for i in range(1, rounds + 1):
                     t0 = time.perf_counter()
                     await gcs.command(delivery["id"], "hold")
-                    seen = await watcher.wait_mode(px4_mode(PX4_AUTO, PX4_AUTO_LOITER), t0)
+                    seen = await watcher.wait_mode(NavState.AUTO_LOITER.custom_mode, t0)
                     latencies.append((seen - t0) * 1000.0)
                     print(f"{i:>5} {latencies[-1]:>28.1f}", flush=True)
                     await wait_state(gcs, delivery["id"], "hold")
                     t1 = time.perf_counter()
                     resume = await gcs.command(delivery["id"], "resume")
-                    await watcher.wait_mode(px4_mode(PX4_AUTO, PX4_AUTO_MISSION), t1)
+                    await watcher.wait_mode(NavState.AUTO_MISSION.custom_mode, t1)
                     await wait_answered(gcs, delivery["id"], resume["id"])
             finally:
                 watcher.stop.set()

@@ -17,13 +17,13 @@ from urllib.parse import urlsplit
 
 import pytest
 
+from tests.support.processes import REPO_ROOT
 from tests.support.services import (
     chromium_path,
     postgres_url,
     service_missing,
     tcp_reachable,
 )
-from tests.support.system import REPO_ROOT
 
 pytestmark = pytest.mark.slow
 

@@ -19,8 +19,8 @@ import pytest
 
 from drone_agent.sim.world import DEFAULT_WORLD_PATH, World
 from skydrop_contracts.geo import GeoPoint, distance_m
+from tests.support.processes import REPO_ROOT
 from tests.support.services import free_port
-from tests.support.system import REPO_ROOT
 
 pytestmark = [pytest.mark.e2e, pytest.mark.slow]
 
@@ -100,7 +100,7 @@ def _geo(point: dict[str, float]) -> GeoPoint:
 async def _planned(api: httpx.AsyncClient) -> list[dict[str, Any]]:
     r = await api.get("/api/deliveries", params={"status": "planned"})
     r.raise_for_status()
-    return r.json()["items"]  # type: ignore[no-any-return]
+    return r.json()["items"]
 
 
 async def test_make_demo_runs_the_system_and_is_idempotent(tmp_path: Path) -> None:

@@ -18,352 +18,37 @@ not stop). Ports are free loopback ports; nothing touches a fixed port::
 ``start_autopilot`` hand back that external autopilot (a PX4 SITL the user
 started) instead of a simulator. The UI's Playwright tests reuse this
 harness: ``gcs.url`` is the browser's address, ``gcs.admin_password`` logs in.
+
+``System`` composes the helpers beside it: ``processes`` (child processes and waiting on
+them), ``gcs_process`` (the GCS process and the REST calls the tests make), ``mavlink``
+(an external autopilot's own view of itself).
 """
 
 from __future__ import annotations
 
 import asyncio
-import contextlib
 import json
 import os
 import secrets
-import signal
-import subprocess
 import sys
-import threading
-import time
-from collections.abc import Awaitable, Callable, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from types import TracebackType
 from typing import Any, Literal
 from uuid import uuid4
 
 import httpx
-from pymavlink import mavutil
 
-from drone_agent.sim.autopilot.modes import NavState
-from drone_agent.sim.world import DEFAULT_WORLD_PATH, World
-from scripts.demo import example_route
-from skydrop_contracts.geo import GeoPoint
-from skydrop_contracts.link import AGENT_LINK_PATH
+from drone_agent.sim.world import DEFAULT_WORLD_PATH
 
+from .gcs_process import ADMIN, Gcs, Vehicle, default_route
+from .mavlink import MavlinkObserver
+from .processes import Process, run_once, wait_until
 from .services import free_port, postgres_url, service_missing, tcp_reachable
 
-REPO_ROOT = Path(__file__).resolve().parents[2]
-ADMIN = "admin"
-STOP_TIMEOUT_S = 8.0
 #: The simulator's camera rate in the tests, frames per wall-clock second.
 CAMERA_FPS = 10.0
-
-
-class ProcessFailed(RuntimeError):
-    pass
-
-
-@dataclass
-class Process:
-    """One child process; its output goes to ``log_path``."""
-
-    name: str
-    argv: list[str]
-    log_path: Path
-    env: dict[str, str]
-    popen: subprocess.Popen[bytes] | None = None
-
-    def start(self) -> None:
-        log = self.log_path.open("ab")
-        log.write(f"\n--- start {' '.join(self.argv)}\n".encode())
-        log.flush()
-        self.popen = subprocess.Popen(
-            self.argv,
-            cwd=REPO_ROOT,
-            env=self.env,
-            stdout=log,
-            stderr=subprocess.STDOUT,
-            start_new_session=True,
-        )
-        log.close()
-
-    @property
-    def running(self) -> bool:
-        return self.popen is not None and self.popen.poll() is None
-
-    def check_alive(self) -> None:
-        if self.popen is not None and self.popen.poll() is not None:
-            raise ProcessFailed(
-                f"{self.name} exited with {self.popen.returncode}; log:\n{self.tail()}"
-            )
-
-    def tail(self, lines: int = 60) -> str:
-        try:
-            return "\n".join(self.log_path.read_text(errors="replace").splitlines()[-lines:])
-        except OSError:
-            return ""
-
-    async def stop(self, sig: int = signal.SIGTERM) -> None:
-        """Signal the process group, wait, kill it if it will not go."""
-        p = self.popen
-        if p is None or p.poll() is not None:
-            return
-        with contextlib.suppress(ProcessLookupError):
-            os.killpg(p.pid, sig)
-        with contextlib.suppress(subprocess.TimeoutExpired):
-            await asyncio.to_thread(p.wait, STOP_TIMEOUT_S)
-        if p.poll() is None:
-            with contextlib.suppress(ProcessLookupError):
-                os.killpg(p.pid, signal.SIGKILL)
-            await asyncio.to_thread(p.wait)
-
-    async def kill(self) -> None:
-        """Die at once, as a crash does (no clean shutdown)."""
-        await self.stop(signal.SIGKILL)
-
-
-async def wait_until(
-    what: str,
-    check: Callable[[], Awaitable[bool]],
-    timeout_s: float,
-    processes: Sequence[Process] = (),
-    interval_s: float = 0.1,
-) -> None:
-    """Poll ``check`` until true; fail early (with its log) if one of ``processes`` dies."""
-    deadline = time.monotonic() + timeout_s
-    while True:
-        for p in processes:
-            p.check_alive()
-        if await check():
-            return
-        if time.monotonic() > deadline:
-            logs = "\n".join(f"--- {p.name}:\n{p.tail()}" for p in processes)
-            raise TimeoutError(f"timed out after {timeout_s:.0f} s waiting for {what}\n{logs}")
-        await asyncio.sleep(interval_s)
-
-
-@dataclass
-class Vehicle:
-    id: int
-    name: str
-    token: str
-    home: GeoPoint
-
-
-@dataclass
-class Gcs:
-    """A running GCS (``skydrop-gcs serve``) with an admin session."""
-
-    process: Process
-    port: int
-    database_url: str
-    admin_password: str
-    api: httpx.AsyncClient = field(init=False)
-
-    @property
-    def url(self) -> str:
-        return f"http://127.0.0.1:{self.port}"
-
-    @property
-    def agent_link_url(self) -> str:
-        return f"ws://127.0.0.1:{self.port}{AGENT_LINK_PATH}"
-
-    async def wait_ready(self, timeout_s: float = 60.0) -> None:
-        async def healthy() -> bool:
-            try:
-                async with httpx.AsyncClient(base_url=self.url, timeout=2.0) as c:
-                    return (await c.get("/api/health")).status_code == 200
-            except httpx.HTTPError:
-                return False
-
-        await wait_until("the GCS to answer /api/health", healthy, timeout_s, [self.process])
-
-    async def login(self) -> None:
-        async with httpx.AsyncClient(base_url=self.url, timeout=10.0) as c:
-            r = await c.post(
-                "/api/auth/login", json={"username": ADMIN, "password": self.admin_password}
-            )
-            r.raise_for_status()
-            token = r.json()["access_token"]
-        self.api = httpx.AsyncClient(
-            base_url=self.url, timeout=15.0, headers={"Authorization": f"Bearer {token}"}
-        )
-
-    async def restart(self, downtime_s: float = 0.0) -> None:
-        """Stop the server, optionally stay down, start it again on the same port and database."""
-        await self.process.stop()
-        await asyncio.sleep(downtime_s)
-        self.process.start()
-        await self.wait_ready()
-
-    # ----------------------------------------------------------------- REST helpers
-
-    async def call(self, method: str, path: str, **kwargs: Any) -> Any:
-        r = await self.api.request(method, path, **kwargs)
-        if r.status_code >= 400:
-            raise AssertionError(f"{method} {path} → {r.status_code}: {r.text}")
-        return r.json() if r.content else None
-
-    async def add_vehicle(self, name: str, home: GeoPoint | None = None) -> Vehicle:
-        home = home or World.load(DEFAULT_WORLD_PATH).origin
-        body = await self.call(
-            "POST", "/api/vehicles", json={"name": name, "home": home.model_dump()}
-        )
-        return Vehicle(id=body["vehicle"]["id"], name=name, token=body["token"], home=home)
-
-    async def vehicle(self, vehicle_id: int) -> dict[str, Any]:
-        return await self.call("GET", f"/api/vehicles/{vehicle_id}")  # type: ignore[no-any-return]
-
-    async def wait_vehicle_online(self, vehicle_id: int, timeout_s: float = 60.0) -> None:
-        async def online() -> bool:
-            return (await self.vehicle(vehicle_id))["status"] == "online"
-
-        await wait_until(f"vehicle {vehicle_id} online", online, timeout_s, [self.process])
-
-    async def create_parcel(
-        self, weight_kg: float = 2.0, recipient: str = "Ada Lovelace"
-    ) -> dict[str, Any]:
-        return await self.call(  # type: ignore[no-any-return]
-            "POST",
-            "/api/parcels",
-            json={
-                "weight_kg": weight_kg,
-                "recipient_name": recipient,
-                "recipient_phone": "+82 10 1234 5678",
-                "recipient_address": "Hand-over facility, roof pad 1",
-            },
-        )
-
-    async def plan_delivery(
-        self,
-        vehicle_id: int,
-        points: Sequence[GeoPoint] | None = None,
-        weight_kg: float = 2.0,
-        **landing: Any,
-    ) -> dict[str, Any]:
-        parcel = await self.create_parcel(weight_kg)
-        route = list(points or default_route())
-        body: dict[str, Any] = {
-            "parcel_id": parcel["id"],
-            "vehicle_id": vehicle_id,
-            "points": [p.model_dump() for p in route],
-        }
-        if landing:
-            body["landing"] = landing
-        return await self.call("POST", "/api/deliveries", json=body)  # type: ignore[no-any-return]
-
-    async def start(self, delivery_id: int) -> dict[str, Any]:
-        return await self.call("POST", f"/api/deliveries/{delivery_id}/start")  # type: ignore[no-any-return]
-
-    async def command(self, delivery_id: int, action: str) -> dict[str, Any]:
-        return await self.call(  # type: ignore[no-any-return]
-            "POST", f"/api/deliveries/{delivery_id}/commands", json={"action": action}
-        )
-
-    async def delivery(self, delivery_id: int) -> dict[str, Any]:
-        return await self.call("GET", f"/api/deliveries/{delivery_id}")  # type: ignore[no-any-return]
-
-    async def wait_delivery(
-        self,
-        delivery_id: int,
-        predicate: Callable[[dict[str, Any]], bool],
-        what: str,
-        timeout_s: float,
-        processes: Sequence[Process] = (),
-    ) -> dict[str, Any]:
-        latest: dict[str, Any] = {}
-
-        async def check() -> bool:
-            nonlocal latest
-            latest = await self.delivery(delivery_id)
-            return predicate(latest)
-
-        try:
-            await wait_until(what, check, timeout_s, [self.process, *processes], interval_s=0.25)
-        except TimeoutError as exc:
-            state = latest.get("agent_state"), latest.get("status")
-            events = [(e["seq"], e["kind"], e["message"]) for e in latest.get("events", [])][-15:]
-            raise TimeoutError(f"{exc}\nlast state {state}\nlast events {events}") from None
-        return latest
-
-    async def wait_agent_state(
-        self, delivery_id: int, state: str, timeout_s: float, processes: Sequence[Process] = ()
-    ) -> dict[str, Any]:
-        return await self.wait_delivery(
-            delivery_id,
-            lambda d: d.get("agent_state") == state,
-            f"agent state {state}",
-            timeout_s,
-            processes,
-        )
-
-
-def default_route(world_path: Path = DEFAULT_WORLD_PATH) -> list[GeoPoint]:
-    """The demo's route: home pad → a waypoint at cruise height → the roof marker of the simulated world."""
-    return example_route(world_path)
-
-
-class MavlinkObserver:
-    """What an external autopilot reports of itself on its GCS link (PX4 SITL sends it to UDP 14550).
-
-    The tests' stand-in for the simulator's ground truth: ``view()`` has the same keys as the
-    sim's ``/truth`` for position, velocity, time, being on the ground and the navigation state,
-    in PX4's local frame (NED metres about its EKF origin, the home it booted at).
-
-    A thread reads the link all the time: read only when looked at, the socket's buffer fills
-    up while a test waits, the kernel drops what comes after, and the view is seconds old.
-    """
-
-    def __init__(self, port: int) -> None:
-        #: Also a second MAVLink client of the autopilot (a pilot's GCS) for the tests to send
-        #: from; only the observer's thread receives on it.
-        self.connection = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=251)
-        self._latest: dict[str, Any] = {}
-        self._lock = threading.Lock()
-        self._closed = threading.Event()
-        self._reader = threading.Thread(target=self._read, name="mavlink-observer", daemon=True)
-        self._reader.start()
-
-    def _read(self) -> None:
-        while not self._closed.is_set():
-            try:
-                msg = self.connection.recv_match(blocking=True, timeout=0.2)
-            except OSError:
-                return  # closed under us
-            if msg is None:
-                continue
-            kind = msg.get_type()
-            if kind == "HEARTBEAT" and msg.get_srcComponent() != 1:
-                continue  # the autopilot's heartbeat, not another component's
-            with self._lock:
-                self._latest[kind] = msg
-
-    def view(self) -> dict[str, Any]:
-        deadline = time.monotonic() + 5.0  # the landed state and heartbeat come at 1 Hz
-        while True:
-            with self._lock:
-                pos = self._latest.get("LOCAL_POSITION_NED")
-                ext = self._latest.get("EXTENDED_SYS_STATE")
-                heartbeat = self._latest.get("HEARTBEAT")
-            if pos is not None and ext is not None and heartbeat is not None:
-                break
-            if time.monotonic() > deadline:
-                raise RuntimeError("no position, landed state or heartbeat from the autopilot")
-            time.sleep(0.1)
-        mode = heartbeat.custom_mode
-        main, sub = (mode >> 16) & 0xFF, (mode >> 24) & 0xFF
-        return {
-            "time_s": pos.time_boot_ms / 1000.0,
-            "position_ned_m": [pos.x, pos.y, pos.z],
-            "velocity_ned_m_s": [pos.vx, pos.vy, pos.vz],
-            "on_ground": ext.landed_state == mavutil.mavlink.MAV_LANDED_STATE_ON_GROUND,
-            "nav_state": next(
-                (s.name for s in NavState if s.value == (main, sub)), f"{main}.{sub}"
-            ),
-        }
-
-    def close(self) -> None:
-        self._closed.set()
-        self._reader.join(timeout=2.0)
-        self.connection.close()
 
 
 @dataclass
@@ -395,6 +80,10 @@ class Agent:
     process: Process
     state_dir: Path
     vehicle: Vehicle
+
+
+#: What the end-to-end tests take from here: ``System`` and what it starts and hands back.
+__all__ = ["Agent", "Autopilot", "Gcs", "System", "Vehicle", "default_route", "wait_until"]
 
 
 class System:
@@ -471,8 +160,8 @@ class System:
             | {f"SKYDROP_{k.upper()}": v for k, v in settings.items()},
         )
         cli = [sys.executable, "-m", "gcs_server.cli"]
-        await _run_once([*cli, "db", "upgrade"], env, self.root / "gcs-setup.log")
-        await _run_once(
+        await run_once([*cli, "db", "upgrade"], env, self.root / "gcs-setup.log")
+        await run_once(
             [*cli, "create-user", ADMIN, "--role", "admin"],
             env,
             self.root / "gcs-setup.log",
@@ -612,26 +301,6 @@ class System:
 
 
 _UDP = 2  # socket.SOCK_DGRAM
-
-
-async def _run_once(
-    argv: list[str], env: dict[str, str], log_path: Path, stdin: str | None = None
-) -> None:
-    proc = await asyncio.create_subprocess_exec(
-        *argv,
-        cwd=REPO_ROOT,
-        env=env,
-        stdin=asyncio.subprocess.PIPE if stdin is not None else asyncio.subprocess.DEVNULL,
-        stdout=asyncio.subprocess.PIPE,
-        stderr=asyncio.subprocess.STDOUT,
-    )
-    out, _ = await proc.communicate(stdin.encode() if stdin is not None else None)
-    with log_path.open("ab") as log:
-        log.write(out)
-    if proc.returncode != 0:
-        raise ProcessFailed(
-            f"{' '.join(argv)} failed ({proc.returncode}):\n{out.decode(errors='replace')}"
-        )
 
 
 def _create_postgres_db(name: str) -> None:

@@ -8,21 +8,16 @@ import time
 
 from pymavlink import mavutil
 
-#: PX4 (main mode, auto sub mode) → the mode names operators know.
-PX4_MODES = {
-    (4, 2): "TAKEOFF",
-    (4, 3): "HOLD",
-    (4, 4): "MISSION",
-    (4, 5): "RTL",
-    (4, 6): "LAND",
-    (4, 9): "PRECLAND",
-    (6, 0): "OFFBOARD",
-}
+from drone_agent.sim.autopilot.modes import NavState, split_custom_mode
 
 
 def px4_mode(custom_mode: int) -> str:
-    main, sub = (custom_mode >> 16) & 0xFF, (custom_mode >> 24) & 0xFF
-    return PX4_MODES.get((main, sub if main == 4 else 0), f"{main}/{sub}")
+    """The mode's name as operators know it (HOLD, MISSION, RTL, ...), else PX4's main/sub."""
+    state = NavState.decode(custom_mode)
+    if state is not None:
+        return state.operator_name
+    main, sub = split_custom_mode(custom_mode)
+    return f"{main}/{sub}"
 
 
 class ModeWatch:

@@ -2,7 +2,9 @@
 
 ``custom_mode = main_mode << 16 | sub_mode << 24``; the HEARTBEAT's base mode
 carries MAV_MODE_FLAG_CUSTOM_MODE_ENABLED always, SAFETY_ARMED when armed, and
-the AUTO/GUIDED/STABILIZE flags PX4 derives from the control mode.
+the AUTO/GUIDED/STABILIZE flags PX4 derives from the control mode. The one
+encoder and decoder: the simulator sends with it, the tests read any PX4's
+heartbeat with ``NavState.decode``.
 """
 
 from __future__ import annotations
@@ -52,6 +54,20 @@ class NavState(Enum):
         main, sub = self.value
         return (main << 16) | (sub << 24)
 
+    @classmethod
+    def decode(cls, custom_mode: int) -> NavState | None:
+        """A HEARTBEAT's custom mode as a navigation state; None for one the simulator does
+        not fly. Only the AUTO modes have a sub mode."""
+        main, sub = split_custom_mode(custom_mode)
+        key = (main, sub if main == MainMode.AUTO else 0)
+        return next((state for state in cls if state.value == key), None)
+
+    @property
+    def operator_name(self) -> str:
+        """The mode as ground stations name it: AUTO_LOITER is Hold, the other AUTO modes
+        go without the prefix."""
+        return "HOLD" if self is NavState.AUTO_LOITER else self.name.removeprefix("AUTO_")
+
     @property
     def is_auto(self) -> bool:
         return self.value[0] == MainMode.AUTO
@@ -78,6 +94,11 @@ class NavState(Enum):
         elif self in (NavState.MANUAL, NavState.STABILIZED):
             flags |= mav.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED | mav.MAV_MODE_FLAG_STABILIZE_ENABLED
         return flags
+
+
+def split_custom_mode(custom_mode: int) -> tuple[int, int]:
+    """A HEARTBEAT's custom mode as PX4's (main mode, sub mode)."""
+    return (custom_mode >> 16) & 0xFF, (custom_mode >> 24) & 0xFF
 
 
 def nav_state_from_set_mode(base_mode: int, main: int, sub: int) -> NavState | None:
