@@ -27,10 +27,10 @@ from drone_agent.vision.sources import FrameSource, ReportedPose, open_source
 from .agent import Agent
 from .camera import Camera
 from .config import AgentSettings, VisionSettings, load_settings
-from .mission.guide import VisionGuide
+from .mission.vision_landing import VisionLanding
 from .outbox import Outbox
 from .vehicle.base import Vehicle
-from .vehicle.mavsdk_vehicle import MavsdkVehicle
+from .vehicle.mavsdk import MavsdkVehicle
 
 log = structlog.get_logger("drone_agent")
 
@@ -112,7 +112,7 @@ def build_detector(
         return make_detector(vision.fallback_detector, lens=calibration.model), note
 
 
-def build_guide(settings: AgentSettings, vehicle: Vehicle) -> VisionGuide | None:
+def build_vision_landing(settings: AgentSettings, vehicle: Vehicle) -> VisionLanding | None:
     """The vision landing, when a camera is configured (else the agent lands by position)."""
     uri = settings.camera_source
     if uri is None:
@@ -135,7 +135,7 @@ def build_guide(settings: AgentSettings, vehicle: Vehicle) -> VisionGuide | None
         idle_close_s=settings.vision.camera_idle_s,
         snapshot_timeout_s=settings.vision.snapshot_timeout_s,
     )
-    return VisionGuide(
+    return VisionLanding(
         camera,
         calibration,
         settings.landing,
@@ -152,9 +152,9 @@ async def run(settings: AgentSettings) -> None:
         mode_switch_wait_s=settings.flight.mode_switch_wait_s,
         release_timeout_s=settings.drop.release_timeout_s,
     )
-    guide = build_guide(settings, vehicle)
+    vision = build_vision_landing(settings, vehicle)
     outbox = await Outbox.open(settings.state_dir / "agent.sqlite3")
-    agent = Agent(settings, vehicle, outbox, guide)
+    agent = Agent(settings, vehicle, outbox, vision)
     task = asyncio.current_task()
     loop = asyncio.get_running_loop()
     for sig in (signal.SIGINT, signal.SIGTERM):
@@ -164,15 +164,15 @@ async def run(settings: AgentSettings) -> None:
         autopilot=settings.autopilot_url,
         gcs=settings.gcs_url,
         camera=settings.camera_source,
-        detector=guide.camera.detector.name if guide else None,
+        detector=vision.camera.detector.name if vision else None,
     )
     try:
         await agent.run()
     except asyncio.CancelledError:
         log.info("agent stopping")
     finally:
-        if guide is not None:
-            await guide.close()
+        if vision is not None:
+            await vision.close()
         await vehicle.close()
         await outbox.close()
 

@@ -9,8 +9,9 @@ taking control (``external_mode``).
 from __future__ import annotations
 
 import time
-from collections.abc import Awaitable, Callable
+from collections.abc import Awaitable, Callable, Mapping
 from dataclasses import dataclass, field
+from enum import StrEnum
 from typing import Any, Protocol
 
 from skydrop_contracts.enums import EventKind
@@ -20,7 +21,7 @@ from skydrop_contracts.link import AssignDelivery
 from ..config import AgentSettings
 from ..vehicle.base import FlightMode, MissionItem, Result, Vehicle
 from . import mapping
-from .guide import LandingRun, VisionGuide
+from .vision_landing import LandingRun, VisionLanding
 
 #: How long after the agent's own mode command a different reported mode is not yet someone else's
 #: (PX4 reports the mode in its 1 Hz heartbeat).
@@ -70,6 +71,52 @@ class Delivery:
         return self.assignment.points[-1]
 
 
+class HoldReason(StrEnum):
+    """Why the vehicle is in ``HOLD``: the agent commands a position hold for all but
+    ``EXTERNAL``, where someone else (a pilot, a second GCS, a PX4 failsafe) set the mode and
+    the agent yields until the operator decides."""
+
+    COMMAND = "command"  # the operator's hold
+    EXTERNAL = "external"
+    RESTART = "restart"  # the agent restarted with the vehicle in the air
+    OBSTACLE = "obstacle"
+
+
+@dataclass
+class DeliveryNotes:
+    """What the phases of one delivery hand each other; saved with the mission state, so an
+    agent restarted in flight carries on from it."""
+
+    hold_reason: HoldReason | None = None
+    #: The last mission item reported as reached (one ``WAYPOINT_REACHED`` each); -1: none yet.
+    reached_item: int = -1
+    #: The touchdown's miss as the landing measured it: the drop decision's "on the marker".
+    touchdown_error_m: float | None = None
+
+    def saved(self) -> dict[str, str | int | float]:
+        """As the mission state stores it (the keys are the stored format: keep them)."""
+        saved: dict[str, str | int | float] = {"reached": self.reached_item}
+        if self.hold_reason is not None:
+            saved["hold_reason"] = self.hold_reason.value
+        if self.touchdown_error_m is not None:
+            saved["touchdown_error_m"] = self.touchdown_error_m
+        return saved
+
+    @classmethod
+    def from_saved(cls, saved: Mapping[str, Any]) -> DeliveryNotes:
+        """Read back ``saved()``; what is missing or not understood keeps its default."""
+        notes = cls()
+        if saved.get("hold_reason") in HoldReason._value2member_map_:
+            notes.hold_reason = HoldReason(saved["hold_reason"])
+        reached = saved.get("reached")
+        if isinstance(reached, int) and not isinstance(reached, bool):
+            notes.reached_item = reached
+        error = saved.get("touchdown_error_m")
+        if isinstance(error, float):
+            notes.touchdown_error_m = error
+        return notes
+
+
 async def _not_bound(kind: EventKind, message: str = "", **body: Any) -> None:
     raise RuntimeError("MissionContext.emit is bound by the Controller")
 
@@ -83,7 +130,7 @@ class MissionContext:
     #: Takes a camera snapshot for the delivery confirmation; returns its message id or None.
     take_snapshot: Callable[[str], Awaitable[str | None]]
     #: The vision landing, None without a camera.
-    guide: VisionGuide | None = None
+    vision: VisionLanding | None = None
     clock: Callable[[], float] = time.monotonic
     #: Records an event (stamped with the state and the delivery); bound by the Controller.
     emit: EmitEvent = _not_bound
@@ -95,7 +142,7 @@ class MissionContext:
     landing_run: LandingRun | None = None
     expected_modes: frozenset[FlightMode] = frozenset()
     mode_grace_until: float = 0.0
-    notes: dict[str, Any] = field(default_factory=dict)
+    notes: DeliveryNotes = field(default_factory=DeliveryNotes)
 
     def require_delivery(self) -> Delivery:
         if self.delivery is None:

@@ -23,10 +23,12 @@ from skydrop_contracts.link import AssignDelivery, Command, CommandResult
 
 from ..vehicle.base import VehicleState
 from . import machine
-from .checks import Decision, only_home_elsewhere, preflight, still_settling
-from .context import Delivery, MissionContext
-from .machine import AIRBORNE, OUTBOUND, TERMINAL, IllegalTransition, Trigger
+from .checks import preflight
+from .context import Delivery, DeliveryNotes, HoldReason, MissionContext
+from .machine import AIRBORNE, TERMINAL, IllegalTransition, Trigger
 from .phases import PHASES, Phase
+from .policies import FenceBreachPolicy, LinkLossPolicy
+from .preparation import prepare
 
 log = structlog.get_logger(__name__)
 
@@ -63,10 +65,10 @@ class Controller:
         self.held_from: AgentState | None = None
         self._phase: Phase = PHASES[AgentState.IDLE](ctx)
         self._inbox: asyncio.Queue[_Request] = asyncio.Queue()
-        self._link_loss_acted = False
+        self._link_loss = LinkLossPolicy()
+        self._fence_breach = FenceBreachPolicy()
         self._loaded = False
         self._was_flying = False
-        self._breaches_seen: int | None = None
         ctx.emit = self._emit  # phases emit through the controller, which stamps state and delivery
 
     # ----------------------------------------------------------------- inputs
@@ -100,17 +102,18 @@ class Controller:
             next_step = loop.time() + 1.0 / self._phase.rate_hz()
             try:
                 await self.step()
-            except (
-                Exception
-            ) as exc:  # a bug in a phase must not kill the loop that holds the vehicle
+            # A bug in a phase must not kill the loop that holds the vehicle.
+            except Exception as exc:
                 log.exception("phase step failed", state=self.state)
                 await self._emit(EventKind.ERROR, f"internal error in {self.state}: {exc!r}")
                 with contextlib.suppress(IllegalTransition):
                     await self.transition(Trigger.FAULT)
 
     async def step(self) -> None:
-        """One control step: yield to outside mode changes, apply the link-loss policy, update the phase."""
-        if await self._fence_breached():
+        """One control step: the fence policy, yield to outside mode changes, the link-loss
+        policy, then the phase's update."""
+        if (trigger := await self._fence_breach.trigger(self.ctx, self.state)) is not None:
+            await self.transition(trigger, reason="geofence")
             return
         external = self.ctx.external_mode()
         if external is not None:
@@ -120,13 +123,14 @@ class Controller:
                 flight_mode=external.value,
                 expected=sorted(m.value for m in self.ctx.expected_modes),
             )
-            self.ctx.notes["hold_reason"] = "external"
+            self.ctx.notes.hold_reason = HoldReason.EXTERNAL
             if self.state is AgentState.HOLD:
                 self.ctx.release_control()
                 return
             await self.transition(Trigger.EXTERNAL)
             return
-        if await self._apply_link_loss_policy():
+        if (trigger := await self._link_loss.trigger(self.ctx, self.state)) is not None:
+            await self.transition(trigger, reason="gcs_link_loss")
             return
         trigger = await self._phase.update()
         if trigger is not None:
@@ -210,61 +214,13 @@ class Controller:
         self.ctx.delivery = delivery
         self.ctx.parcel_released = False
         self.ctx.landing_target = None
-        self.ctx.notes.clear()
+        self.ctx.notes = DeliveryNotes()
         self.held_from = None
-        decision = await self._preflight_settled(delivery)
-        if only_home_elsewhere(decision):
-            decision = await self._home_to_start(delivery)
-        await self._emit(
-            EventKind.PREFLIGHT,
-            "pre-flight checks passed"
-            if decision.go
-            else "pre-flight checks failed: " + "; ".join(decision.failed()),
-            **decision.as_body(),
-        )
-        if not decision.go:
-            await self.transition(Trigger.ASSIGN_FAILED, reason="preflight")
-            return
-        # The fence first: a fence the vehicle cannot take refuses the delivery before its
-        # mission replaces the one on board. No fence from the GCS clears the last delivery's.
-        fence = msg.fence or []
-        result = await self.ctx.vehicle.upload_fence(fence, self.ctx.settings.fence.breach_action)
-        if not result.ok:
-            await self._emit(EventKind.ERROR, f"geofence upload failed: {result.message}")
-            await self.transition(Trigger.ASSIGN_FAILED, reason="fence")
-            return
-        result = await self.ctx.vehicle.upload_mission(delivery.outbound_items)
-        if not result.ok:
-            await self._emit(EventKind.ERROR, f"mission upload failed: {result.message}")
-            await self.transition(Trigger.ASSIGN_FAILED, reason="upload")
-            return
-        await self._emit(
-            EventKind.MISSION_UPLOADED,
-            "outbound mission uploaded",
-            mission="M",
-            items=len(delivery.outbound_items),
-            fence_zones=len(fence),
-            gf_action=self.ctx.settings.fence.breach_action,
-        )
-        await self.transition(Trigger.ASSIGNED)
-
-    async def _home_to_start(self, delivery: Delivery) -> Decision:
-        """The vehicle is at dp_1 but PX4's home is not: make dp_1 home, then check again."""
-        result = await self.ctx.vehicle.set_home(delivery.home)
-        if not result.ok:
-            await self._emit(EventKind.WARNING, f"home could not be set to dp_1: {result.message}")
-        return preflight(self.ctx.vehicle.state(), delivery, self.ctx.settings)
-
-    async def _preflight_settled(self, delivery: Delivery) -> Decision:
-        """Pre-flight checks, giving a freshly booted vehicle time to connect, get its fix and set home."""
-        loop = asyncio.get_running_loop()
-        deadline = loop.time() + self.ctx.settings.preflight.settle_s
-        while True:
-            state = self.ctx.vehicle.state()
-            decision = preflight(state, delivery, self.ctx.settings)
-            if decision.go or not still_settling(decision, state) or loop.time() >= deadline:
-                return decision
-            await asyncio.sleep(0.25)
+        prepared = await prepare(self.ctx, delivery)
+        if prepared.failed_step is not None:
+            await self.transition(prepared.trigger, reason=prepared.failed_step)
+        else:
+            await self.transition(prepared.trigger)
 
     async def _command(self, cmd: Command) -> CommandResult:
         previous = await self._store.command_result(cmd.command_id)
@@ -292,13 +248,13 @@ class Controller:
         try:
             if action is CommandAction.RESUME:
                 target = machine.resume_target(self.state, self.held_from)
-                self.ctx.notes.pop("hold_reason", None)
+                self.ctx.notes.hold_reason = None
                 await self.transition(Trigger.RESUME, resuming_to=target, command_id=cmd.command_id)
                 return True, f"resumed {target}"
             trigger = machine.COMMAND_TRIGGERS[action]
             if action is CommandAction.HOLD and self.state is AgentState.HOLD:
-                if self.ctx.notes.get("hold_reason") == "external":
-                    self.ctx.notes["hold_reason"] = "command"
+                if self.ctx.notes.hold_reason is HoldReason.EXTERNAL:
+                    self.ctx.notes.hold_reason = HoldReason.COMMAND
                     await self._phase.activate(resuming=False)  # take control back and hold
                 return True, "holding"
             if action is CommandAction.START:
@@ -313,7 +269,7 @@ class Controller:
                         )
                         return False, "pre-flight checks failed: " + "; ".join(decision.failed())
             if action is CommandAction.HOLD:
-                self.ctx.notes["hold_reason"] = "command"
+                self.ctx.notes.hold_reason = HoldReason.COMMAND
             machine.next_state(self.state, trigger)  # raises before anything changes
             await self.transition(trigger, command_id=cmd.command_id)
             return True, f"now {self.state}"
@@ -321,60 +277,6 @@ class Controller:
             return False, str(exc)
 
     # ----------------------------------------------------------------- policies
-
-    async def _fence_breached(self) -> bool:
-        """Report a breach the autopilot announced; where PX4 acts on it (GF_ACTION 2-5) the
-        agent yields to PX4's mode, as to any outside mode change. True: the step is done."""
-        st = self.ctx.vehicle.state()
-        if self._breaches_seen is None or st.fence_breaches < self._breaches_seen:
-            self._breaches_seen = st.fence_breaches  # a fresh connection counts from zero
-            return False
-        if st.fence_breaches == self._breaches_seen:
-            return False
-        self._breaches_seen = st.fence_breaches
-        action = self.ctx.settings.fence.breach_action
-        here = st.position
-        await self._emit(
-            EventKind.GEOFENCE_BREACH,
-            f"geofence breached ({st.fence_breach_text}): PX4 GF_ACTION {action}",
-            text=st.fence_breach_text,
-            gf_action=action,
-            flight_mode=st.flight_mode.value,
-            lat_deg=here.lat if here else None,
-            lon_deg=here.lon if here else None,
-            alt_amsl_m=here.alt_amsl if here else None,
-        )
-        if action < 2 or self.state is AgentState.HOLD:
-            return False
-        if not machine.allowed(self.state, Trigger.EXTERNAL):
-            return False
-        self.ctx.notes["hold_reason"] = "external"
-        await self.transition(Trigger.EXTERNAL, reason="geofence")
-        return True
-
-    async def _apply_link_loss_policy(self) -> bool:
-        ll = self.ctx.settings.link_loss
-        down = self.ctx.gcs_link_down_s()
-        if down is None:
-            self._link_loss_acted = False
-            return False
-        if (
-            ll.policy != "return_home"
-            or self._link_loss_acted
-            or self.state not in OUTBOUND
-            or down <= ll.return_after_s
-        ):
-            return False
-        self._link_loss_acted = True
-        await self._emit(
-            EventKind.GCS_LINK,
-            f"GCS link down for {down:.0f} s before the drop: returning home with the parcel",
-            connected=False,
-            down_s=round(down, 1),
-            action="return_home",
-        )
-        await self.transition(Trigger.RETURN_HOME, reason="gcs_link_loss")
-        return True
 
     # ----------------------------------------------------------------- persistence
 
@@ -390,11 +292,7 @@ class Controller:
                 if self.ctx.delivery
                 else None,
                 "parcel_released": self.ctx.parcel_released,
-                "notes": {
-                    k: v
-                    for k, v in self.ctx.notes.items()
-                    if isinstance(v, str | int | float | bool)
-                },
+                "notes": self.ctx.notes.saved(),
             }
         )
 
@@ -415,7 +313,7 @@ class Controller:
                 log.warning("saved mission state unusable", error=str(exc))
                 self.ctx.delivery, self.state = None, AgentState.IDLE
             self.ctx.parcel_released = bool(saved.get("parcel_released"))
-            self.ctx.notes.update(saved.get("notes") or {})
+            self.ctx.notes = DeliveryNotes.from_saved(saved.get("notes") or {})
         self._loaded = True
 
     async def _restore(self) -> None:
@@ -431,7 +329,7 @@ class Controller:
                 f"agent restarted with the vehicle in the air after {self.state}: not commanding",
             )
         elif in_air:
-            self.ctx.notes["hold_reason"] = "restart"
+            self.ctx.notes.hold_reason = HoldReason.RESTART
             await self._emit(
                 EventKind.WARNING,
                 f"agent restarted with the vehicle in the air (was {self.state}): holding",
@@ -448,9 +346,8 @@ class Controller:
             )
             await self.transition(Trigger.FAULT, reason="agent_restart")
         elif self.state is AgentState.READY and self.ctx.delivery is not None:
-            self.state = (
-                AgentState.IDLE
-            )  # re-plan and re-check: the vehicle may have changed meanwhile
+            # Re-plan and re-check: the vehicle may have changed meanwhile.
+            self.state = AgentState.IDLE
             await self._assign(self.ctx.delivery.assignment)
         elif self.state is not AgentState.IDLE:
             await self._phase.activate(resuming=True)

@@ -17,7 +17,7 @@ from skydrop_contracts.enums import EventKind
 from ..config import ObstacleSettings
 from ..vehicle.base import VehicleState
 from ..vehicle.obstacle_sensor import Sighting
-from .context import MissionContext
+from .context import HoldReason, MissionContext
 from .machine import Trigger
 
 #: Below this ground speed the course is the heading (a hovering vehicle has no course).
@@ -58,5 +58,5 @@ async def stop_for_obstacle(ctx: MissionContext) -> Trigger | None:
         alt_amsl_m=where.alt_amsl if where else None,
         ground_speed_m_s=round(st.ground_speed_m_s() or 0.0, 2),
     )
-    ctx.notes["hold_reason"] = "obstacle"
+    ctx.notes.hold_reason = HoldReason.OBSTACLE
     return Trigger.HOLD if settings.policy == "hold" else Trigger.RETURN_HOME

@@ -4,7 +4,7 @@ The state machine and its phases only see this interface: a cached
 ``VehicleState`` (refreshed by the adapter from the autopilot's streams) and
 commands that return a ``Result`` instead of raising, so a refused command is
 a value the phase can act on, never an exception that unwinds the control
-loop. ``mavsdk_vehicle.MavsdkVehicle`` implements it over MAVSDK; the unit
+loop. ``mavsdk.MavsdkVehicle`` implements it over MAVSDK; the unit
 tests use a kinematic implementation of the same interface.
 """
 

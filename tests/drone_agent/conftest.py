@@ -21,7 +21,7 @@ import pytest
 from drone_agent.config import AgentSettings
 from drone_agent.mission.context import MissionContext
 from drone_agent.mission.controller import Controller
-from drone_agent.mission.guide import VisionGuide
+from drone_agent.mission.vision_landing import VisionLanding
 from drone_agent.outbox import Outbox
 from skydrop_contracts.enums import AgentState, CommandAction, EventKind
 from skydrop_contracts.geo import GeoPoint, LocalProjection
@@ -94,7 +94,7 @@ class Flight:
         outbox: Outbox,
         settings: AgentSettings,
         clock: FastClock,
-        guide: VisionGuide | None = None,
+        vision: VisionLanding | None = None,
     ) -> None:
         self.vehicle = vehicle
         self.outbox = outbox
@@ -105,7 +105,7 @@ class Flight:
             settings=settings,
             gcs_link_down_s=lambda: self.link_down_s,
             take_snapshot=self._snapshot,
-            guide=guide,
+            vision=vision,
             clock=clock,
         )
         self.controller = Controller(self.ctx, outbox, self._sink)

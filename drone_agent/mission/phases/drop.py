@@ -31,14 +31,13 @@ class LandedPhase(Phase):
                 return await self.failed("disarm on the roof", result)
         delivery = self.ctx.require_delivery()
         marker = self.ctx.landing_target or delivery.destination
-        touchdown = self.ctx.notes.get("touchdown_error_m")
         decision = drop_decision(
             st,
             delivery,
             marker,
             self.ctx.settings,
             self.ctx.gcs_link_down_s(),
-            touchdown if isinstance(touchdown, float) else None,
+            self.ctx.notes.touchdown_error_m,
         )
         summary = "go" if decision.go else "no-go: " + "; ".join(decision.failed())
         await self.ctx.emit(EventKind.DROP_DECISION, summary, **decision.as_body())

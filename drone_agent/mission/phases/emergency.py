@@ -1,9 +1,9 @@
 """Operator and safety phases: hold, land now, return home; and the end states.
 
-``HOLD`` has three causes (``ctx.notes["hold_reason"]``): an operator
-``hold`` and an agent restart in the air command a position hold; an
-external mode change (pilot, second GCS, PX4 failsafe) does not command
-anything: the agent yields and waits for the operator.
+``HOLD`` has several causes (``ctx.notes.hold_reason``): an operator
+``hold``, an obstacle ahead and an agent restart in the air command a position
+hold; an external mode change (pilot, second GCS, PX4 failsafe) does not
+command anything: the agent yields and waits for the operator.
 """
 
 from __future__ import annotations
@@ -12,6 +12,7 @@ from skydrop_contracts.enums import AgentState, EventKind
 from skydrop_contracts.geo import GeoPoint
 
 from ...vehicle.base import FlightMode
+from ..context import HoldReason
 from ..machine import Trigger
 from .base import Phase, TouchdownWatch
 from .landing import HOLD_MODES, LAND_MODES, emit_landed
@@ -40,7 +41,7 @@ class HoldPhase(_UntilTouchdown):
 
     async def activate(self, resuming: bool) -> Trigger | None:
         await super().activate(resuming)
-        if self.ctx.notes.get("hold_reason") == "external":
+        if self.ctx.notes.hold_reason is HoldReason.EXTERNAL:
             self.ctx.release_control()
             return None
         result = await self.ctx.command_mode(HOLD_MODES, self.ctx.vehicle.hold())

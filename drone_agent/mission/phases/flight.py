@@ -52,7 +52,7 @@ class _MissionPhase(Phase):
         items = self.items()
         if st.mission_total not in (0, len(items)):
             return False  # progress of another (older) mission; 0: not known yet (after an agent restart)
-        reached = self.ctx.notes.get("reached", -1)
+        reached = self.ctx.notes.reached_item
         for index in range(reached + 1, min(st.mission_current, len(items))):
             item = items[index]
             await self.ctx.emit(
@@ -64,7 +64,7 @@ class _MissionPhase(Phase):
                 lon_deg=item.point.lon,
                 alt_amsl_m=item.point.alt_amsl,
             )
-            self.ctx.notes["reached"] = index
+            self.ctx.notes.reached_item = index
         return st.mission_current >= len(items)
 
 
@@ -129,7 +129,7 @@ class TakeoffPhase(_TakeoffBase):
 
     async def activate(self, resuming: bool) -> Trigger | None:
         if not resuming:
-            self.ctx.notes["reached"] = -1
+            self.ctx.notes.reached_item = -1
         return await self._arm_and_start()
 
 
@@ -243,7 +243,7 @@ class ReturnTakeoffPhase(_TakeoffBase):
 
     async def activate(self, resuming: bool) -> Trigger | None:
         if not resuming:
-            self.ctx.notes["reached"] = -1
+            self.ctx.notes.reached_item = -1
             result = await self.ctx.vehicle.upload_mission(self.items())
             if not result.ok:
                 return await self.failed("upload return mission", result)

@@ -1,6 +1,6 @@
 """L(dp): approach, vision (precision) landing, position landing, landing at home.
 
-``APPROACH`` starts a vision landing attempt over dp_n (``ctx.guide``): from
+``APPROACH`` starts a vision landing attempt over dp_n (``ctx.vision``): from
 the first control step the vehicle is in offboard, the ``PrecisionLander``
 holding it over dp_n (or flying its search pattern) while the camera looks;
 the first accepted detection hands the same attempt to ``PRECISION_LANDING``,
@@ -50,7 +50,7 @@ async def emit_landed(
     if error is None:
         error = distance_m(where, target) if where and target else None
     if error is not None:
-        phase.ctx.notes["touchdown_error_m"] = error  # the drop decision's "on the marker"
+        phase.ctx.notes.touchdown_error_m = float(error)
     await phase.ctx.emit(
         EventKind.LANDED,
         "landed" if error is None else f"landed {error:.2f} m from the target",
@@ -77,14 +77,14 @@ class _VisionPhase(Phase):
         return self.ctx.settings.landing.setpoint_rate_hz  # each step is a new setpoint
 
     async def _begin_vision(self, reference: GeoPoint) -> Result:
-        guide = self.ctx.guide
-        assert guide is not None
+        vision = self.ctx.vision
+        assert vision is not None
         policy = (
             NotFoundPolicy(self.ctx.require_delivery().assignment.landing.on_marker_not_found)
             if self.point == "destination"
             else NotFoundPolicy.POSITION_LAND
         )
-        run = guide.begin(reference, self.ctx.vehicle.state, self.ctx.clock, policy)
+        run = vision.begin(reference, self.ctx.vehicle.state, self.ctx.clock, policy)
         await run.start()
         self.ctx.landing_run = run
         result = await self.ctx.command_mode(OFFBOARD_MODES, self.ctx.vehicle.start_offboard())
@@ -101,10 +101,10 @@ class _VisionPhase(Phase):
         await self.ctx.emit(
             EventKind.LANDING_DECISION,
             f"vision landing: looking for the marker over the {self.point} "
-            f"(detector {guide.camera.detector.name})",
+            f"(detector {vision.camera.detector.name})",
             decision="acquire",
             point=self.point,
-            detector=guide.camera.detector.name,
+            detector=vision.camera.detector.name,
         )
         return result
 
@@ -176,8 +176,8 @@ class ApproachPhase(_VisionPhase):
         self._handover = False
         delivery = self.ctx.require_delivery()
         self.ctx.landing_target = delivery.destination
-        if self.ctx.guide is None or not delivery.assignment.landing.use_vision:
-            reason = "vision disabled for this delivery" if self.ctx.guide else "no camera"
+        if self.ctx.vision is None or not delivery.assignment.landing.use_vision:
+            reason = "vision disabled for this delivery" if self.ctx.vision else "no camera"
             await self.ctx.emit(
                 EventKind.LANDING_DECISION,
                 f"position landing: {reason}",
@@ -211,7 +211,7 @@ class PrecisionLandingPhase(_VisionPhase):
     async def activate(self, resuming: bool) -> Trigger | None:
         self._touchdown = TouchdownWatch()
         if self.ctx.landing_run is None:  # resumed after a hold: a fresh attempt
-            if self.ctx.guide is None:
+            if self.ctx.vision is None:
                 return Trigger.FALLBACK
             result = await self._begin_vision(self.ctx.require_delivery().destination)
             if not result.ok:
@@ -331,8 +331,8 @@ class HomeLandingPhase(_VisionPhase, PositionLandingPhase):
         self._vision = False
         self.ctx.landing_target = None  # the destination's estimate is not the home pad's
         delivery = self.ctx.require_delivery()
-        guide = self.ctx.guide
-        if guide is not None and guide.home_landing and delivery.assignment.landing.use_vision:
+        vision = self.ctx.vision
+        if vision is not None and vision.home_landing and delivery.assignment.landing.use_vision:
             self._touchdown = TouchdownWatch()
             self._vision = (await self._begin_vision(delivery.home)).ok
             if self._vision:

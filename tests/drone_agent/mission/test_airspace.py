@@ -15,7 +15,7 @@ from skydrop_contracts.enums import CommandAction as A
 from skydrop_contracts.enums import EventKind as K
 from skydrop_contracts.link import FencePoint, FenceZone
 
-from .conftest import Flight, assignment
+from ..conftest import Flight, assignment
 from .test_controller import fly_to
 
 KEEP_OUT = FenceZone(

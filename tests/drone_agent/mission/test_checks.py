@@ -16,7 +16,7 @@ from drone_agent.mission.context import Delivery
 from drone_agent.vehicle.base import VehicleState
 from skydrop_contracts.enums import GpsFix
 
-from .conftest import DESTINATION, HOME, assignment, fast_settings, offset
+from ..conftest import DESTINATION, HOME, assignment, fast_settings, offset
 
 SETTINGS = fast_settings()
 DELIVERY = Delivery.plan(assignment(), SETTINGS)

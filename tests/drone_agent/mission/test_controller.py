@@ -14,7 +14,7 @@ from skydrop_contracts.enums import CommandAction as A
 from skydrop_contracts.enums import EventKind as K
 from skydrop_contracts.geo import LocalProjection, Ned, distance_m
 
-from .conftest import DESTINATION, HOME, Flight, assignment, fast_settings
+from ..conftest import DESTINATION, HOME, Flight, assignment, fast_settings
 
 NOMINAL = [
     "ready",

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from drone_agent.camera import Camera
-from drone_agent.mission.guide import VisionGuide, _Detected
+from drone_agent.mission.vision_landing import VisionLanding, _Detected
 from drone_agent.outbox import Outbox
 from drone_agent.vehicle.base import VehicleState
 from drone_agent.vision.config import LandingConfig
@@ -28,7 +28,7 @@ from skydrop_contracts.enums import EventKind as K
 from skydrop_contracts.geo import GeoPoint, distance_m
 from skydrop_contracts.link import AssignDelivery, LandingSettings
 
-from .conftest import (
+from ..conftest import (
     DESTINATION,
     HOME,
     ROOF_ALT,
@@ -39,8 +39,8 @@ from .conftest import (
     offset,
     surface,
 )
-from .fake_camera import BlankSource, MarkerProjector
-from .fake_vehicle import RANGEFINDER_ABOVE_COM_M, FakeVehicle
+from ..fake_camera import BlankSource, MarkerProjector
+from ..fake_vehicle import RANGEFINDER_ABOVE_COM_M, FakeVehicle
 
 #: The clock runs this much faster than real time; frames come at 60 Hz of real time.
 VISION_SPEEDUP = 8.0
@@ -83,18 +83,18 @@ async def make_rig(
         },
         **settings,
     )
-    guide = VisionGuide(
+    vision = VisionLanding(
         Camera(lambda: source, detector, idle_close_s=1.0),
         calibration,
         agent_settings.landing,
     )
-    flight = Flight(vehicle, outbox, agent_settings, clock, guide)
+    flight = Flight(vehicle, outbox, agent_settings, clock, vision)
     await flight.start()
     try:
         yield Rig(flight, source, detector)
     finally:
         await flight.stop()
-        await guide.close()
+        await vision.close()
         await vehicle.close()
         await outbox.close()
 
@@ -244,9 +244,9 @@ async def test_hold_in_the_precision_landing_and_resume_lands_on_the_marker(rig:
 
 async def test_a_snapshot_is_a_jpeg_of_the_frame_with_the_detection_drawn(rig: Rig) -> None:
     rig.flight.vehicle.place(offset(81.2, 61.6, DESTINATION.alt_amsl + 8), in_air=True)
-    guide = rig.flight.ctx.guide
-    assert guide is not None
-    picture = await guide.picture("test")
+    vision = rig.flight.ctx.vision
+    assert vision is not None
+    picture = await vision.picture("test")
     assert picture is not None
     image = cv2.imdecode(np.frombuffer(picture.jpeg, np.uint8), cv2.IMREAD_COLOR)
     assert image is not None
@@ -257,25 +257,25 @@ async def test_a_snapshot_is_a_jpeg_of_the_frame_with_the_detection_drawn(rig: R
     # The camera is opened for it and closed again once idle (no stream while nobody watches).
     assert rig.source.opened == 1
     await asyncio.sleep(2.0)
-    assert guide.camera._source is None
+    assert vision.camera._source is None
 
 
 def test_the_lost_marker_timers_follow_a_slow_camera() -> None:
     """A detector slower than the lost timer would read every gap between frames as a lost marker."""
     t = [0.0]
     calibration = CameraCalibration.load()
-    guide = VisionGuide(
+    vision = VisionLanding(
         Camera(BlankSource, MarkerProjector(calibration, [], lambda image: None)),
         calibration,
         LandingConfig(lost_hold_after_s=0.5, lost_climb_after_s=3.0),
     )
-    run = guide.begin(DESTINATION, FakeVehicle(HOME, lambda: t[0]).state, lambda: t[0])
+    run = vision.begin(DESTINATION, FakeVehicle(HOME, lambda: t[0]).state, lambda: t[0])
     for t[0] in (0.0, 0.4, 0.8, 1.2):
         run._measure_frame_period(t[0])
     assert run.frame_period_s == pytest.approx(0.4)
     assert run.lander.config.lost_hold_after_s == pytest.approx(1.2)  # three frames without it
     assert run.lander.config.lost_climb_after_s == pytest.approx(3.7)  # the same margin after
-    fast = guide.begin(DESTINATION, FakeVehicle(HOME, lambda: t[0]).state, lambda: t[0])
+    fast = vision.begin(DESTINATION, FakeVehicle(HOME, lambda: t[0]).state, lambda: t[0])
     for t[0] in (2.0, 2.03, 2.06):
         fast._measure_frame_period(t[0])
     assert fast.lander.config.lost_hold_after_s == 0.5  # a camera fast enough keeps the setting
@@ -309,8 +309,8 @@ def test_the_lander_runs_on_the_vehicles_clock(speed_factor: float) -> None:
         return st.position, rotation_from_rpy(0.0, 0.0, 0.0)
 
     projector = MarkerProjector(calibration, [MARKER], lambda image: pose())
-    guide = VisionGuide(Camera(BlankSource, projector), calibration, LandingConfig())
-    run = guide.begin(DESTINATION, state, lambda: wall[0])
+    vision = VisionLanding(Camera(BlankSource, projector), calibration, LandingConfig())
+    run = vision.begin(DESTINATION, state, lambda: wall[0])
     first = run.sample()
     assert first is not None and first.t_s == pytest.approx(100.0)  # the autopilot's time
     run._pending = _Detected(first, projector.detect(np.zeros((1, 1, 3), np.uint8)), [])

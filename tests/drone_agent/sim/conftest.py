@@ -22,7 +22,6 @@ import threading
 import time
 from collections.abc import AsyncIterator, Callable, Iterator
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import httpx
@@ -31,9 +30,9 @@ from mavsdk.asyncio import ComponentType, Configuration, Mavsdk, System
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import common as mav
 
+from tests.support.processes import REPO_ROOT
 from tests.support.services import free_port
 
-REPO = Path(__file__).resolve().parents[2]
 SPEED = 4.0
 
 
@@ -138,7 +137,7 @@ def sim_process(*args: str, speed: float = SPEED, health_s: float = 2.0) -> Iter
         "--gcs-port", str(gcs_local), "--gcs-remote-port", str(gcs_remote),
         "--truth-port", "0", "--log-level", "warning", *args,
     ]  # fmt: skip
-    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    env = {**os.environ, "PYTHONPATH": str(REPO_ROOT)}
     env.pop("PX4_SIM_SPEED_FACTOR", None)
     gcs = GcsMonitor(gcs_remote)
     gcs.start()
@@ -148,7 +147,7 @@ def sim_process(*args: str, speed: float = SPEED, health_s: float = 2.0) -> Iter
         stderr=subprocess.DEVNULL,
         text=True,
         env=env,
-        cwd=REPO,
+        cwd=REPO_ROOT,
         preexec_fn=_die_with_parent,
     )
     try:

@@ -15,11 +15,11 @@ from mavsdk.plugins.telemetry import FlightMode
 from pymavlink.dialects.v20 import common as mav
 
 from drone_agent.sim.world import World
-from drone_agent.vehicle import geofence
+from drone_agent.vehicle.mavsdk import geofence
 from skydrop_contracts.geo import LocalProjection
 from skydrop_contracts.link import FencePoint, FenceZone
-from tests.sim.conftest import SimHandle, mavsdk_system, sim_process
-from tests.sim.flying import first, wait_altitude, wait_healthy
+from tests.drone_agent.sim.conftest import SimHandle, mavsdk_system, sim_process
+from tests.drone_agent.sim.flying import first, wait_altitude, wait_healthy
 
 HOME = World.load().origin
 PROJ = LocalProjection.at(HOME)

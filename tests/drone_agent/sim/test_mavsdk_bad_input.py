@@ -15,8 +15,8 @@ from mavsdk.asyncio.plugins.param.param import ParamAsync
 from mavsdk.plugins.mission_raw import MissionRawError, MissionRawResult
 from pymavlink.dialects.v20 import common as mav
 
-from tests.sim.conftest import SimHandle, mavsdk_system
-from tests.sim.flying import item
+from tests.drone_agent.sim.conftest import SimHandle, mavsdk_system
+from tests.drone_agent.sim.flying import item
 
 
 def test_commands_and_requests_get_px4s_results(sim: SimHandle) -> None:

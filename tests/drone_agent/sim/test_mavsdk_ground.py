@@ -17,8 +17,8 @@ from pymavlink.dialects.v20 import common as mav
 
 from drone_agent.sim.autopilot.modes import NavState
 from drone_agent.sim.world import World
-from tests.sim.conftest import SimHandle, mavsdk_system, sim_process
-from tests.sim.flying import first, wait_healthy
+from tests.drone_agent.sim.conftest import SimHandle, mavsdk_system, sim_process
+from tests.drone_agent.sim.flying import first, wait_healthy
 
 
 async def test_identity_and_every_telemetry_stream(sim: SimHandle) -> None:

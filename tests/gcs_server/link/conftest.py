@@ -1,7 +1,7 @@
 """Fixtures of the GCS link tests: hubs of both kinds, a GCS on a real socket, peers.
 
-The root ``gcs`` fixture (both database backends) is reused with the link's
-timers shortened, and served by uvicorn on a free loopback port (``base_url``).
+A GCS on both database backends with the link's timers shortened, served by uvicorn on
+a free loopback port (``base_url``).
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ from gcs_server.hub.redis import RedisHub
 from skydrop_contracts.enums import AgentState, CommandAction
 from skydrop_contracts.link import AssignDelivery, Command, CommandResult
 from tests.conftest import settings_for
-from tests.support.gcs import Gcs, expect, serve
+from tests.support.gcs import Gcs, expect, serve, start_gcs
 from tests.support.services import redis_url, service_missing, tcp_reachable
 
 from .peers import FakeAgent
@@ -72,6 +72,14 @@ async def hub(request: pytest.FixtureRequest, make_hub: Callable[[str], Hub]) ->
 @pytest.fixture
 def gcs_settings(database_url: str, tmp_path: Path) -> Settings:
     return settings_for(database_url, tmp_path, **FAST_LINK)
+
+
+@pytest.fixture
+async def gcs(gcs_settings: Settings) -> AsyncIterator[Gcs]:
+    """The GCS with its own dispatcher: the link is the subject here, so not the recording
+    dispatcher of the ``gcs`` fixture in tests/gcs_server/conftest.py."""
+    async with start_gcs(gcs_settings) as started:
+        yield started
 
 
 @pytest.fixture

@@ -16,7 +16,7 @@ from .peers import FakeAgent
 
 async def command_status(gcs: Gcs, delivery_id: int, command_id: str) -> dict[str, Any]:
     found = expect(await gcs.viewer.get(f"/api/deliveries/{delivery_id}"), 200)
-    return next(c for c in found["commands"] if c["command_id"] == command_id)  # type: ignore[no-any-return]
+    return next(c for c in found["commands"] if c["command_id"] == command_id)
 
 
 async def issue(gcs: Gcs, delivery_id: int, action: str) -> str:

@@ -23,7 +23,7 @@ async def send_acked(agent: FakeAgent, event: Event) -> None:
 
 
 async def detail(gcs: Gcs, delivery_id: int) -> dict[str, Any]:
-    return expect(await gcs.viewer.get(f"/api/deliveries/{delivery_id}"), 200)  # type: ignore[no-any-return]
+    return expect(await gcs.viewer.get(f"/api/deliveries/{delivery_id}"), 200)
 
 
 async def test_full_delivery_moves_delivery_and_parcel(gcs: Gcs, base_url: str) -> None:

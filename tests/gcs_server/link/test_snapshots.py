@@ -23,7 +23,7 @@ def jpeg(shade: int) -> bytes:
 
 
 def snapshot_of(data: bytes, **fields: object) -> Snapshot:
-    return Snapshot(jpeg_base64=base64.b64encode(data).decode(), width=90, height=72, **fields)  # type: ignore[arg-type]
+    return Snapshot(jpeg_base64=base64.b64encode(data).decode(), width=90, height=72, **fields)
 
 
 async def send_acked(agent: FakeAgent, snapshot: Snapshot) -> None:

@@ -1,6 +1,6 @@
 """The vision landing as the mission phases use it: one ``LandingRun`` per landing attempt.
 
-``VisionGuide`` holds what lasts (the camera, the calibration, the landing
+``VisionLanding`` holds what lasts (the camera, the calibration, the landing
 configuration); ``begin`` starts an attempt over a point (dp_n, or dp_1 at
 home). A run detects frames in its own task, as fast as the detector goes and
 always on the newest frame, each paired with the vehicle state at the moment
@@ -312,7 +312,7 @@ class LandingRun:
         return round(float(np.sqrt(np.mean(np.sum(errors**2, axis=1)))), 4)
 
 
-class VisionGuide:
+class VisionLanding:
     """What lasts across landings: the camera, the calibration and the landing configuration."""
 
     def __init__(

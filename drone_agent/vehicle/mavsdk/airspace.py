@@ -1,15 +1,15 @@
-"""The airspace side of the MAVSDK adapter: the fence, PX4's breach reports, obstacle scans.
+"""The airspace capability: the fence, PX4's breach reports, obstacle scans.
 
-``MavsdkVehicle`` owns one per bound system. Breach texts come from MAVSDK's status-text
-stream (``geofence.BreachWatch``), OBSTACLE_DISTANCE through mavlink_direct (MAVSDK has no
-plugin for it); both fold into the cached ``VehicleState`` through the adapter's ``update``.
+Breach texts come from MAVSDK's status-text stream (``geofence.BreachWatch``),
+OBSTACLE_DISTANCE through mavlink_direct (MAVSDK has no plugin for it); both fold into the
+cached ``VehicleState`` through ``update``.
 """
 
 from __future__ import annotations
 
 import asyncio
 import time
-from collections.abc import AsyncIterator, Callable, Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import structlog
@@ -21,16 +21,17 @@ from mavsdk.plugins.mavlink_direct import MavlinkDirect
 
 from skydrop_contracts.link import FenceZone
 
+from ..base import Result
+from ..obstacle_sensor import ObstacleScan
 from . import geofence
-from .base import Result
-from .obstacle_sensor import ObstacleScan
+from .calls import Stream
 
 log = structlog.get_logger(__name__)
 
 FENCE_TIMEOUT_S = 30.0
 
 
-class AirspaceLink:
+class Airspace:
     def __init__(
         self,
         system: System,
@@ -51,7 +52,7 @@ class AirspaceLink:
 
         self._handle = direct.subscribe_message("OBSTACLE_DISTANCE", on_obstacles)
 
-    def streams(self) -> list[tuple[Callable[[], AsyncIterator[Any]], Callable[[Any], None]]]:
+    def streams(self) -> list[Stream]:
         return [(self._telemetry.subscribe_status_text, self._on_text)]
 
     def _on_text(self, status: Any) -> None:
