@@ -10,7 +10,7 @@ TRAIN_STAMP := $(VENV)/.installed-train
 WEB    := gcs_web
 WEB_SOURCES := $(shell find $(WEB)/src $(WEB)/index.html $(WEB)/vite.config.ts $(WEB)/tsconfig.json -type f 2>/dev/null)
 
-.PHONY: install web demo test test-py test-web lint lint-web clean
+.PHONY: install web demo test test-py test-web lint lint-py lint-web clean
 
 install: $(STAMP)
 
@@ -43,7 +43,15 @@ test-web: web
 lint-web: $(WEB)/node_modules/.installed
 	cd $(WEB) && npm run lint && npm run format:check
 
-lint: lint-web
+# ruff (lint and format check) and mypy (configured in pyproject.toml). With torch
+# installed (the train extra) mypy also checks the training code against it.
+# `ruff check --fix . && ruff format .` fixes what ruff can.
+lint-py: $(TRAIN_STAMP)
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/ruff format --check .
+	$(VENV)/bin/mypy
+
+lint: lint-py lint-web
 
 test-py: $(TRAIN_STAMP) web
 	$(PY) -m pytest

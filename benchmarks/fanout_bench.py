@@ -83,7 +83,7 @@ def prepare_database(url: str, agents: int) -> tuple[str, list[str]]:
 
         settings = Settings(
             _env_file=None, database_url=url, argon2_time_cost=1, argon2_memory_kib=1024
-        )  # type: ignore[call-arg]
+        )
         engine = create_engine_for(url)
         sessions = session_factory(engine)
         async with sessions() as session:

@@ -194,7 +194,7 @@ async def _create_user(settings: Settings) -> None:
                 PasswordHasher(settings),
                 SYSTEM,
                 UserCreate(username="bench", password=PASSWORD, role="viewer"),
-            )  # type: ignore[arg-type]
+            )
     finally:
         await engine.dispose()
 
@@ -300,7 +300,7 @@ def main() -> int:
             web_dir=Path("/nonexistent"),
             argon2_memory_kib=1024,
             argon2_time_cost=1,
-        )  # type: ignore[call-arg]
+        )
         started = time.perf_counter()
         migrate.upgrade(url)
         asyncio.run(_create_user(settings))

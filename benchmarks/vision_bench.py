@@ -29,21 +29,22 @@ import platform
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import TypedDict
 
 import cv2
 import numpy as np
 
-from drone_agent.vision.dataset import SceneSampler
 from drone_agent.vision.detectors import (
     Detector,
     add_ssd_model_options,
     make_detector,
     ssd_model_options,
 )
-from drone_agent.vision.evaluate import BANDS_M
 from drone_agent.vision.fisheye import CameraCalibration, rotation_from_rpy
 from drone_agent.vision.geolocate import GeolocationError, marker_ned
-from drone_agent.vision.progress import Progress
+from drone_agent.vision.lab.dataset import SceneSampler
+from drone_agent.vision.lab.evaluate import BANDS_M
+from drone_agent.vision.lab.progress import Progress
 
 
 def frames(n: int, seed: int) -> tuple[list[np.ndarray], np.ndarray]:
@@ -57,6 +58,13 @@ def frames(n: int, seed: int) -> tuple[list[np.ndarray], np.ndarray]:
             out.append(sampler.sample(i, with_marker=i % 3 != 2, height_m=heights[-1]).image)
             bar.update()
     return out, np.array(heights)
+
+
+class _Timing(TypedDict):
+    fps: float
+    median_ms: float
+    p95_ms: float
+    by_height: dict[str, float]
 
 
 def by_height(times: np.ndarray, heights: np.ndarray) -> dict[str, float]:
@@ -137,7 +145,7 @@ def main(argv: list[str] | None = None) -> None:
         "classical": geolocated(make_detector("classical", lens=calibration.model), calibration),
         "aruco": aruco(),
     }
-    results = {}
+    results: dict[str, _Timing] = {}
     for name, times in time_in_turns(runs, images).items():
         results[name] = {
             "fps": round(len(times) / float(times.sum()), 1),

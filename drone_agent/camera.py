@@ -146,6 +146,6 @@ class Camera:
             jpeg=jpeg,
             width=width,
             height=height,
-            detection_box_px=tuple(float(v) * scale for v in best.box_px) if best else None,  # type: ignore[arg-type]
+            detection_box_px=tuple(float(v) * scale for v in best.box_px) if best else None,
             detection_score=float(best.score) if best else None,
         )

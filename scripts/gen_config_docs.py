@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import enum
+import functools
 import inspect
 import sys
 import types
@@ -207,7 +208,7 @@ def _nested(
         yield Section(
             f"{'#' * level} {title_of(sub_path)}",
             sub,
-            lambda field, p=sub_path: name_of(p, field),
+            functools.partial(name_of, sub_path),
             info.description,
         )
         yield from _nested(sub, level + 1, sub_path, name_of, title_of)

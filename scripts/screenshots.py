@@ -24,7 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from PIL import Image
-from playwright.sync_api import Browser, Page, expect, sync_playwright
+from playwright.sync_api import Browser, Page, ViewportSize, expect, sync_playwright
 
 from drone_agent.sim.world import DEFAULT_WORLD_PATH, World
 from tests.support.services import chromium_path
@@ -35,7 +35,7 @@ from tests.ui.pages import click_map_at, hold_press, log_in
 
 REPO = Path(__file__).resolve().parents[1]
 OUT = REPO / "docs" / "images"
-VIEWPORT = {"width": 1280, "height": 800}
+VIEWPORT: ViewportSize = {"width": 1280, "height": 800}
 #: A PNG above this is stored with a 256-colour palette instead.
 MAX_BYTES = 250_000
 #: The simulator's speed factor: fast enough for a short run, slow enough for the agent

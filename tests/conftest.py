@@ -167,7 +167,7 @@ def settings_for(database_url: str, tmp_path: Path, **overrides: Any) -> Setting
         "turnaround_s": 0.0,
     }
     values.update(overrides)
-    return Settings(_env_file=None, **values)  # type: ignore[call-arg]
+    return Settings(_env_file=None, **values)
 
 
 @pytest.fixture

@@ -122,7 +122,7 @@ class LivePublisher:
                 snapshot_id=row.id,
                 vehicle_id=row.vehicle_id,
                 delivery_id=row.delivery_id,
-                reason=row.reason,  # type: ignore[arg-type]
+                reason=row.reason,
                 width=row.width,
                 height=row.height,
                 detection_box_px=(box[0], box[1], box[2], box[3]) if box else None,

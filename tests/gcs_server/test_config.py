@@ -43,7 +43,7 @@ def test_environment_and_dotenv(monkeypatch: pytest.MonkeyPatch, tmp_path: Path)
 )
 def test_inconsistent_settings_are_refused(override: dict[str, Any]) -> None:
     with pytest.raises(ValidationError):
-        Settings(_env_file=None, **override)  # type: ignore[call-arg]
+        Settings(_env_file=None, **override)
 
 
 @pytest.mark.parametrize(

@@ -28,7 +28,7 @@ def _north_of_home(metres: float, alt: float = HOME["alt_amsl"]) -> dict[str, fl
 
 async def _pad(gcs: Gcs, name: str, north_m: float, **fields: Any) -> dict[str, Any]:
     body = {"name": name, "position": _north_of_home(north_m, 80.0), **fields}
-    return expect(await gcs.operator.post("/api/pads", json=body), 201)  # type: ignore[no-any-return]
+    return expect(await gcs.operator.post("/api/pads", json=body), 201)
 
 
 async def _vehicle_at(gcs: Gcs, north_m: float, **limits: float) -> dict[str, Any]:
@@ -37,7 +37,7 @@ async def _vehicle_at(gcs: Gcs, north_m: float, **limits: float) -> dict[str, An
 
 
 async def _plan(gcs: Gcs, **body: Any) -> dict[str, Any]:
-    return expect(await gcs.operator.post("/api/dispatch/plan", json=body), 200)  # type: ignore[no-any-return]
+    return expect(await gcs.operator.post("/api/dispatch/plan", json=body), 200)
 
 
 async def test_each_parcel_goes_to_the_nearest_able_vehicle_and_the_rest_are_explained(

@@ -19,7 +19,7 @@ from gcs_server.flightplan.validation import (
 )
 from skydrop_contracts.geo import GeoPoint, LocalProjection, Ned, distance_3d_m
 
-LIMITS = RouteLimits.from_settings(Settings(_env_file=None))  # type: ignore[call-arg]
+LIMITS = RouteLimits.from_settings(Settings(_env_file=None))
 PAPER = FlightEnvelope(
     flight_time_s=21 * 60,
     cruise_speed_m_s=10.0,

@@ -95,7 +95,7 @@ def live_gcs(tmp_path_factory: pytest.TempPathFactory) -> Iterator[LiveGcs]:
 
 
 # The schema the server publishes, built from the same code (building the app opens nothing).
-_APP = create_app(Settings(_env_file=None, database_url="sqlite://"))  # type: ignore[call-arg]
+_APP = create_app(Settings(_env_file=None, database_url="sqlite://"))
 schema = schemathesis.openapi.from_dict(_APP.openapi()).exclude(path=list(SKIPPED_PATHS))
 # The fuzzing phase only: the coverage phase's exhaustive boundary combinations are
 # about 1 700 requests here, far over this test's budget (boundaries of ids and pages

@@ -106,7 +106,8 @@ async def launch(
     link_url = (
         gcs.agent_link_url if proxy is None else f"ws://127.0.0.1:{proxy.port}/api/agent/link"
     )
-    agent = await system.start_agent(vehicle, autopilot, link_url, **agent_settings)
+    # mypy cannot tell that the string settings never fill start_agent's state_dir (a Path).
+    agent = await system.start_agent(vehicle, autopilot, link_url, **agent_settings)  # type: ignore[arg-type]
     await gcs.wait_vehicle_online(vehicle.id)
     return Drone(vehicle, autopilot, agent, route)
 
@@ -169,7 +170,7 @@ async def truth(autopilot: Autopilot) -> dict[str, Any]:
     async with httpx.AsyncClient(timeout=5) as c:
         r = await c.get(f"http://127.0.0.1:{autopilot.truth_port}/truth")
         r.raise_for_status()
-        return r.json()  # type: ignore[no-any-return]
+        return r.json()
 
 
 async def nav_state_reached(drone: Drone, nav_state: str, within_s: float = 5.0) -> dict[str, Any]:

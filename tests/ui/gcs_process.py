@@ -102,7 +102,7 @@ class GcsProcess:
         }
         r = self.client("operator").post("/api/parcels", json=body)
         assert r.status_code == 201, r.text
-        return r.json()  # type: ignore[no-any-return]
+        return r.json()
 
     def close(self) -> None:
         for c in self._clients.values():

@@ -88,7 +88,7 @@ def test_plan_a_delivery_by_clicking_the_map(login: Login, shot: Shot, gcs: GcsP
     expect(points).to_have_count(1)  # the start is the vehicle's home pad
     page.get_by_label("Altitude for new points (m AMSL)").fill("102")
     waypoint = {"lat": 36.38350, "lon": 127.36680}
-    click_map_at(page, **waypoint)
+    click_map_at(page, waypoint["lat"], waypoint["lon"])
     click_map_at(page, MARKER["lat"], MARKER["lon"])
     expect(points).to_have_count(3)
     page.get_by_label("Altitude of point 3 (m AMSL)").fill(str(MARKER["alt_amsl"]))

@@ -51,7 +51,7 @@ def test_draw_a_zone_see_the_leg_through_it_in_red_and_plan_around_it(
     assert stored["name"] == "school yard" and len(stored["geometry"]["vertices"]) == 4
 
     page.get_by_label("Altitude for new points (m AMSL)").fill("102")
-    click_map_at(page, **WAYPOINT)
+    click_map_at(page, WAYPOINT["lat"], WAYPOINT["lon"])
     click_map_at(page, MARKER["lat"], MARKER["lon"])
     expect(points).to_have_count(3)
     page.get_by_label("Altitude of point 3 (m AMSL)").fill(str(MARKER["alt_amsl"]))

@@ -246,7 +246,7 @@ def marker_texture(design: MarkerDesign, size_px: int = 1024, supersample: int =
         _draw_h(img, alpha, n, design)
         if design.border:  # a painted ring around a bare H
             _outline_shape(img, "circle", n, 8, 0, design.h_color, 0.46, max(2, n // 40))
-            _outline_shape(alpha, "circle", n, 8, 0, (255, 255, 255), 0.46, max(2, n // 40))  # type: ignore[arg-type]
+            _outline_shape(alpha, "circle", n, 8, 0, (255, 255, 255), 0.46, max(2, n // 40))
     return _finish(img, alpha, size_px)
 
 

@@ -40,6 +40,11 @@ _DOWN = np.array([0.0, 0.0, 1.0])
 _GUTTER = 2
 
 
+def _compare(src: np.ndarray, value: float, cmpop: int) -> np.ndarray:
+    """``cv2.compare`` against a scalar: OpenCV takes one, its type stubs list only arrays."""
+    return cv2.compare(src, value, cmpop)  # type: ignore[call-overload]
+
+
 @dataclass(frozen=True)
 class MarkerProjection:
     """Where a pad appears in the image (pixels as (col, row), 0-based centres)."""
@@ -259,7 +264,7 @@ class CameraRenderer:
 
     def _half_mask(self, quarter_mask: np.ndarray) -> np.ndarray:
         """Upsample a 0/255 mask with a smooth edge, as if the coordinates had been interpolated."""
-        return cv2.compare(self._to_half(quarter_mask), 127, cv2.CMP_GT)
+        return _compare(self._to_half(quarter_mask), 127, cv2.CMP_GT)
 
     def _ground_level(self, height_m: float, texel_m: float, n_levels: int) -> int:
         footprint = 2.0 * max(height_m, 0.05) / self._focal_px  # metres per half-res pixel at nadir
@@ -288,7 +293,7 @@ class CameraRenderer:
             tex, self._to_half(mx), self._to_half(my), cv2.INTER_LINEAR, borderMode=cv2.BORDER_WRAP
         )
         self._draw_buildings(canvas, cam, R_nc)
-        sky = cv2.compare(w, 0.0, cv2.CMP_LE)
+        sky = _compare(w, 0.0, cv2.CMP_LE)
         if cv2.countNonZero(sky):
             cv2.copyTo(self._sky_half, self._half_mask(sky), canvas)
         return canvas
@@ -356,7 +361,7 @@ class CameraRenderer:
                 cv2.copyTo(self._to_half(my), half_mask, sy)
                 drawn = True
         if drawn:  # only the rows and columns the buildings cover
-            x, y, w, h = cv2.boundingRect(cv2.compare(sx, -50.0, cv2.CMP_GT))
+            x, y, w, h = cv2.boundingRect(_compare(sx, -50.0, cv2.CMP_GT))
             cv2.remap(
                 atlas.image,
                 sx[y : y + h, x : x + w],
@@ -419,7 +424,7 @@ class CameraRenderer:
             borderValue=(0, 0, 0, 0),
         )
         b, g, r, a = cv2.split(fg)
-        a = cv2.min(a, cv2.compare(w, 0.0, cv2.CMP_GT))  # rays that never reach the pad's plane
+        a = cv2.min(a, _compare(w, 0.0, cv2.CMP_GT))  # rays that never reach the pad's plane
         if not cv2.countNonZero(a):
             return
         # The textures are premultiplied (drawn on black, then averaged with their alpha): the

@@ -105,7 +105,7 @@ def surface_texture(
         axes = tuple(int(v) for v in rng.integers(size_px // 40 + 1, size_px // 8 + 2, 2))
         cv2.ellipse(
             shade, c, axes, float(rng.uniform(0, 180)), 0, 360, float(rng.uniform(-0.25, 0.2)), -1
-        )  # type: ignore[call-overload]
+        )
     small = cv2.resize(shade, (size_px // 4, size_px // 4), interpolation=cv2.INTER_AREA)
     shade = (
         cv2.resize(cv2.GaussianBlur(small, (0, 0), max(1.0, size_px / 800)), (size_px, size_px))
@@ -126,7 +126,7 @@ def roof_texture(
     parapet = max(2, int(round(rng.uniform(0.15, 0.35) / texel_m)))
     base = np.array(cv2.mean(tile)[:3])
     edge_color = tuple(int(v) for v in np.clip(base * rng.uniform(0.5, 1.3), 0, 255))
-    cv2.rectangle(img, (0, 0), (cols - 1, rows - 1), edge_color, parapet)  # type: ignore[call-overload]
+    cv2.rectangle(img, (0, 0), (cols - 1, rows - 1), edge_color, parapet)
     return img
 
 
