@@ -34,7 +34,7 @@ from .config import AgentSettings
 from .link import GcsLink
 from .mission.context import MissionContext
 from .mission.controller import Controller
-from .mission.guide import VisionGuide
+from .mission.vision_landing import VisionLanding
 from .outbox import Outbox
 from .vehicle.base import Vehicle
 
@@ -56,12 +56,12 @@ class Agent:
         settings: AgentSettings,
         vehicle: Vehicle,
         outbox: Outbox,
-        guide: VisionGuide | None = None,
+        vision: VisionLanding | None = None,
     ) -> None:
         self.settings = settings
         self.vehicle = vehicle
         self.outbox = outbox
-        self.guide = guide
+        self.vision = vision
         self.link = GcsLink(
             settings.gcs_url,
             settings.token.get_secret_value(),
@@ -74,15 +74,15 @@ class Agent:
             settings=settings,
             gcs_link_down_s=self.link.down_for_s,
             take_snapshot=self._confirmation_snapshot,
-            guide=guide,
+            vision=vision,
         )
         self.controller = Controller(self.ctx, outbox, self._record_event)
         self._telemetry_seq = 0
 
     async def run(self) -> None:
         await self.controller.load()
-        if self.guide is not None and self.guide.note:
-            await self._emit(EventKind.WARNING, f"vision landing: {self.guide.note}")
+        if self.vision is not None and self.vision.note:
+            await self._emit(EventKind.WARNING, f"vision landing: {self.vision.note}")
         tasks = [
             asyncio.create_task(self._keep_autopilot(), name="autopilot"),
             asyncio.create_task(self.link.run(), name="gcs-link"),
@@ -161,9 +161,9 @@ class Agent:
     # ----------------------------------------------------------------- snapshots
 
     async def _snapshot(self, reason: str) -> Snapshot | None:
-        if self.guide is None:
+        if self.vision is None:
             return None
-        picture = await self.guide.picture(f"{self.controller.state} · {reason.replace('_', ' ')}")
+        picture = await self.vision.picture(f"{self.controller.state} · {reason.replace('_', ' ')}")
         if picture is None:
             return None
         return Snapshot(
