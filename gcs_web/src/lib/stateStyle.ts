@@ -30,6 +30,8 @@ export function stateGroup(state: string | null | undefined): StateGroup {
 }
 
 /** States in which the landing estimate of the marker is worth drawing. */
+const LANDING_PHASES: ReadonlySet<string> = new Set<AgentState>(["approach", "precision_landing", "position_landing"]);
+
 export function isLandingPhase(state: string | null | undefined): boolean {
-  return state === "approach" || state === "precision_landing" || state === "position_landing";
+  return !!state && LANDING_PHASES.has(state);
 }
