@@ -30,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from drone_agent.vision.progress import Progress
+from drone_agent.vision.lab.progress import Progress
 from gcs_server.dispatch.planner import (
     Assignment,
     Candidate,

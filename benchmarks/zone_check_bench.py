@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 import shapely
 
-from drone_agent.vision.progress import Progress
+from drone_agent.vision.lab.progress import Progress
 from gcs_server.airspace.check import Airspace, Buffers, LegWindow, schedule
 from gcs_server.models import Zone, ZoneKind
 from skydrop_contracts.geo import GeoPoint, LocalProjection

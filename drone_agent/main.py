@@ -16,13 +16,14 @@ import logging
 import signal
 import sys
 from pathlib import Path
+from urllib.parse import urlparse
 
 import structlog
 from pydantic import SecretStr, ValidationError
 
 from drone_agent.vision.detectors import Detector, make_detector
 from drone_agent.vision.fisheye import CameraCalibration
-from drone_agent.vision.sources import FrameSource, ReportedPose, open_source
+from drone_agent.vision.sources import FrameSource, open_source
 
 from .agent import Agent
 from .camera import Camera
@@ -112,20 +113,33 @@ def build_detector(
         return make_detector(vision.fallback_detector, lens=calibration.model), note
 
 
+def open_camera(uri: str, vehicle: Vehicle | None = None) -> FrameSource:
+    """The camera a URI names; ``render://`` is the simulator's view from ``vehicle``'s pose.
+
+    PX4 SITL has no camera, so ``render://`` draws one from the pose the autopilot reports.
+    The simulator is imported here and only then: the flight vision never depends on it.
+    """
+    if urlparse(uri.strip()).scheme.lower() != "render":
+        return open_source(uri)
+    from .sim.camera.source import ReportedPose, open_rendered
+
+    def reported_pose() -> ReportedPose | None:
+        st = vehicle.state() if vehicle is not None else None
+        if st is None or st.position is None or st.attitude_rpy_rad is None:
+            return None
+        return ReportedPose(st.position, st.attitude_rpy_rad, st.range_m)
+
+    return open_rendered(uri, reported_pose)
+
+
 def build_vision_landing(settings: AgentSettings, vehicle: Vehicle) -> VisionLanding | None:
     """The vision landing, when a camera is configured (else the agent lands by position)."""
     uri = settings.camera_source
     if uri is None:
         return None
 
-    def reported_pose() -> ReportedPose | None:  # for render:// (PX4 SITL has no camera)
-        st = vehicle.state()
-        if st.position is None or st.attitude_rpy_rad is None:
-            return None
-        return ReportedPose(st.position, st.attitude_rpy_rad, st.range_m)
-
     def source() -> FrameSource:
-        return open_source(uri, pose=reported_pose)
+        return open_camera(uri, vehicle)
 
     calibration = CameraCalibration.load(settings.vision.calibration)
     detector, note = build_detector(settings.vision, calibration)
@@ -193,7 +207,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     if settings.camera_source is not None:
         try:  # a URI that names no camera stops the agent now, not at the first landing
-            open_source(settings.camera_source, pose=lambda: None)
+            open_camera(settings.camera_source)
         except (ValueError, OSError) as exc:
             print(f"skydrop-agent: {exc}", file=sys.stderr)
             return 2

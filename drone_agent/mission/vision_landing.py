@@ -262,7 +262,7 @@ class LandingRun:
             "north_m": round(float(step.estimate_ned_m[0]), 3),
             "east_m": round(float(step.estimate_ned_m[1]), 3),
             "detected": step.detected,
-            "phase": step.phase.value,
+            "phase": step.stage.value,  # the wire keeps the name "phase"
         }
 
     def result(self, landed_at: GeoPoint | None, estimate: GeoPoint | None) -> dict[str, Any]:

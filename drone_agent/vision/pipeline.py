@@ -2,7 +2,7 @@
 
 The glue the agent's landing phases and the landing bench share::
 
-    async with open_source(settings.camera_source, pose=reported_pose) as source:
+    async with open_source(settings.camera_source) as source:
         vision = VisionPipeline(source, make_detector("ssd"), calibration, config)
         lander = vision.lander(target_guess_ned_m=np.zeros(3), reference=dp_n)
         while True:                                   # at config.setpoint_rate_hz

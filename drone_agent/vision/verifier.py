@@ -29,7 +29,7 @@ FLOAT_VERIFIER_PATH = Path(__file__).with_name("models") / "h_verifier.onnx"  # 
 
 
 def int8_path(float_path: Path) -> Path:
-    """Where :mod:`~drone_agent.vision.quantize` puts the int8 copy of a float verifier."""
+    """Where :mod:`~drone_agent.vision.lab.quantize` puts the int8 copy of a float verifier."""
     return float_path.with_name(float_path.stem + "_int8.onnx")
 
 
@@ -143,8 +143,8 @@ class PadVerifier:
         if not path.exists():
             raise FileNotFoundError(
                 f"verifier model not found: {path} "
-                "(train it: python -m drone_agent.vision.train_verifier, which quantizes it too; "
-                "or quantize a float one: python -m drone_agent.vision.quantize)"
+                "(train it: python -m drone_agent.vision.lab.train_verifier, which quantizes it too; "
+                "or quantize a float one: python -m drone_agent.vision.lab.quantize)"
             )
         meta = json.loads(path.with_suffix(".json").read_text())
         if int(meta["crop_size"]) != CROP_SIZE or float(meta["crop_context"]) != CROP_CONTEXT:

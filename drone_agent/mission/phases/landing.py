@@ -20,7 +20,8 @@ from typing import ClassVar
 import structlog
 
 from drone_agent.vision.config import NotFoundPolicy
-from drone_agent.vision.landing import LandingPhase, LandingStep
+from drone_agent.vision.landing import LandingStep
+from drone_agent.vision.landing_stages import LanderStage
 from skydrop_contracts.enums import AgentState, EventKind
 from skydrop_contracts.geo import GeoPoint, distance_m
 
@@ -126,7 +127,7 @@ class _VisionPhase(Phase):
             "landing step",
             point=self.point,
             t_s=round(sample.t_s, 3),
-            phase=step.phase.value,
+            stage=step.stage.value,
             detected=step.detected,
             height_m=step.height_m,
             estimate_ne_m=None
@@ -193,7 +194,7 @@ class ApproachPhase(_VisionPhase):
         step = await self._vision_update()
         if step is not None and step.give_up:
             return Trigger.MARKER_NOT_FOUND
-        if step is not None and step.phase in (LandingPhase.DESCENDING, LandingPhase.TOUCHDOWN):
+        if step is not None and step.stage in (LanderStage.DESCENDING, LanderStage.TOUCHDOWN):
             self._handover = True  # the precision landing goes on with this attempt
             return Trigger.MARKER_FOUND
         return Trigger.FAULT if self.timed_out() else None

@@ -89,7 +89,7 @@ class SsdDetector(Detector):
         path = Path(model_path)
         if not path.exists():
             raise FileNotFoundError(
-                f"SSD model not found: {path} (train it: python -m drone_agent.vision.train)"
+                f"SSD model not found: {path} (train it: python -m drone_agent.vision.lab.train)"
             )
         meta = json.loads(path.with_suffix(".json").read_text())
         a = meta["anchors"]

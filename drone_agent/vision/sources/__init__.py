@@ -4,22 +4,22 @@
 ``http://host:port/stream.mjpg`` (https too)   MJPEG over HTTP: IP cameras, the simulator
 ``rtsp://...``, ``file:///path``, a file path  OpenCV (FFmpeg): RTSP streams, video files
 ``/dev/video0``, ``0``, ``v4l2:///dev/video2``  a V4L2 camera
-``render:///path/world.toml``                  rendered from the autopilot's reported pose
-                                               (``?calibration=PATH&fps=30``): for PX4 SITL
 =============================================  ==========================================
+
+``render:///path/world.toml`` (the simulator's view from the autopilot's reported pose, for
+PX4 SITL) is the simulator's: ``drone_agent.sim.camera.source``, opened by the agent's
+``open_camera`` so that the flight vision never imports the simulator.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
-from urllib.parse import parse_qs, urlparse
+from urllib.parse import urlparse
 
-from drone_agent.vision.fisheye import DEFAULT_CALIBRATION_PATH, CameraCalibration
 from drone_agent.vision.sources.base import Frame, FrameSource, SourceError
-from drone_agent.vision.sources.rendered import PoseProvider, ReportedPose
 
 
-def open_source(uri: str, pose: PoseProvider | None = None) -> FrameSource:
+def open_source(uri: str) -> FrameSource:
     """The source a URI names (not started yet: ``await source.start()`` or ``async with``)."""
     uri = uri.strip()
     parsed = urlparse(uri)
@@ -37,17 +37,7 @@ def open_source(uri: str, pose: PoseProvider | None = None) -> FrameSource:
 
         return V4l2Source(parsed.path if scheme == "v4l2" else uri)
     if scheme == "render":
-        if pose is None:
-            raise ValueError("a render:// camera needs the autopilot's reported pose (pose=...)")
-        from drone_agent.sim.world import World
-        from drone_agent.vision.sources.rendered import RenderedSource
-
-        query = parse_qs(parsed.query)
-        calibration = CameraCalibration.load(
-            query.get("calibration", [str(DEFAULT_CALIBRATION_PATH)])[0]
-        )
-        fps = float(query.get("fps", ["30"])[0])
-        return RenderedSource(World.load(parsed.path), calibration, pose, fps=fps)
+        raise ValueError("render:// is the simulator's camera: the agent's open_camera opens it")
     path = parsed.path if scheme == "file" else uri
     if scheme in ("", "file") and Path(path).is_file():
         from drone_agent.vision.sources.opencv import OpenCvSource
@@ -58,4 +48,4 @@ def open_source(uri: str, pose: PoseProvider | None = None) -> FrameSource:
     )
 
 
-__all__ = ["Frame", "FrameSource", "PoseProvider", "ReportedPose", "SourceError", "open_source"]
+__all__ = ["Frame", "FrameSource", "SourceError", "open_source"]

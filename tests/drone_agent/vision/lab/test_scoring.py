@@ -9,9 +9,9 @@ import cv2
 import numpy as np
 import pytest
 
-from drone_agent.vision import evaluate as ev
 from drone_agent.vision.detectors.base import Detection
-from drone_agent.vision.scoring import LabelledFrame, Tally, score_frame
+from drone_agent.vision.lab import evaluate as ev
+from drone_agent.vision.lab.scoring import LabelledFrame, Tally, score_frame
 
 
 def _frame(boxes: list[tuple[float, float, float, float]], ignore=()) -> LabelledFrame:  # type: ignore[no-untyped-def]

@@ -1,6 +1,6 @@
 """The training commands end to end, in miniature: render, train, export, run with onnxruntime.
 
-The committed models come from ``python -m drone_agent.vision.train`` and
+The committed models come from ``python -m drone_agent.vision.lab.train`` and
 ``train_verifier`` (MODEL.md); these runs are far too short to learn anything, but they
 go through every step of the recipe, and the runtime detector takes what they export.
 """
@@ -14,9 +14,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from drone_agent.vision.dataset import SceneSampler
 from drone_agent.vision.detectors import make_detector
 from drone_agent.vision.fisheye import CameraCalibration
+from drone_agent.vision.lab.dataset import SceneSampler
 from tests.support.services import service_missing
 
 pytestmark = pytest.mark.slow
@@ -29,7 +29,7 @@ def _torch() -> None:
 
 
 def _train_ssd(out: Path, cache: Path, *extra: str) -> None:
-    from drone_agent.vision import train
+    from drone_agent.vision.lab import train
 
     train.main(
         ["--seed", "3", "--samples", "48", "--epochs", "1", "--batch", "16", "--threads", "1"]
@@ -78,7 +78,7 @@ def test_a_continued_run_draws_hard_frames_and_records_how_its_model_was_made(
     record = json.loads(second.with_suffix(".json").read_text())
     assert record["anchors"]["scales"] == [float(x) for x in small.split(",")]
     assert record["steps_done"] == 6 and record["hard_from"] == 1
-    assert record["command"].startswith("python -m drone_agent.vision.train --seed 3")
+    assert record["command"].startswith("python -m drone_agent.vision.lab.train --seed 3")
     assert "--hard-from 1" in record["command"]
     # The lineage: the run it continued, whose own record had no earlier stages.
     (stage,) = record["stages"]
@@ -90,7 +90,7 @@ def test_a_continued_run_draws_hard_frames_and_records_how_its_model_was_made(
 
 
 def test_the_verifier_recipe_exports_a_second_stage_the_detector_takes(tmp_path: Path) -> None:
-    from drone_agent.vision import train_verifier
+    from drone_agent.vision.lab import train_verifier
 
     out = tmp_path / "verifier.onnx"
     train_verifier.main(
@@ -111,7 +111,7 @@ def test_the_verifier_recipe_exports_a_second_stage_the_detector_takes(tmp_path:
 def test_hard_frames_are_drawn_more_often_but_never_more_than_the_cap() -> None:
     import torch
 
-    from drone_agent.vision.train import hard_frame_order
+    from drone_agent.vision.lab.train_model import hard_frame_order
 
     loss = torch.ones(1000, dtype=torch.float64)
     loss[:10] = 100.0  # hard: 50 times the mean, capped at 4
@@ -141,7 +141,7 @@ def test_hard_frames_are_drawn_more_often_but_never_more_than_the_cap() -> None:
 def test_bad_training_options_are_refused_before_anything_is_rendered(
     bad: list[str], tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    from drone_agent.vision import train
+    from drone_agent.vision.lab import train
 
     with pytest.raises(SystemExit) as exc:
         train.main([*bad, "--cache-dir", str(tmp_path / "cache")])
@@ -154,8 +154,8 @@ def test_a_continued_run_trains_with_its_norms_folded_and_saves_them_back() -> N
     import torch
 
     from drone_agent.vision.anchors import AnchorSpec
-    from drone_agent.vision.ssd_net import SSDLite
-    from drone_agent.vision.train import fold_frozen_norms, restore_norms
+    from drone_agent.vision.lab.ssd_net import SSDLite
+    from drone_agent.vision.lab.train_model import fold_frozen_norms, restore_norms
 
     torch.manual_seed(0)
     model = SSDLite(width=0.5, spec=AnchorSpec.for_input(160))

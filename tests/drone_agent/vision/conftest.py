@@ -8,7 +8,7 @@ import pytest
 from drone_agent.sim.camera import CameraEffects, CameraRenderer
 from drone_agent.sim.world import World
 from drone_agent.vision.fisheye import CameraCalibration
-from tests.sim_camera.conftest import calibration, world
+from tests.drone_agent.sim.camera.conftest import calibration, world
 
 __all__ = ["calibration", "world"]  # the camera tests' fixtures, shared
 

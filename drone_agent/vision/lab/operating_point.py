@@ -1,7 +1,7 @@
 """Choose the SSD's operating point: the threshold and the penalty for a box without the H's outline.
 
-    python -m drone_agent.vision.operating_point --seeds 0,1,2 --negatives 3000
-    python -m drone_agent.vision.operating_point --seeds 3 --negatives 3000   # check it
+    python -m drone_agent.vision.lab.operating_point --seeds 0,1,2 --negatives 3000
+    python -m drone_agent.vision.lab.operating_point --seeds 3 --negatives 3000   # check it
 
 Runs the detector once per held-out frame (``evaluate``'s renders), keeps every
 verified box with its score and, where its crop showed it, the H's outline, then
@@ -23,13 +23,13 @@ import math
 import sys
 from dataclasses import dataclass
 
-from drone_agent.vision.dataset import number_list, seed_list
 from drone_agent.vision.detectors import add_ssd_model_options, ssd_model_options
 from drone_agent.vision.detectors.base import Detection
 from drone_agent.vision.detectors.ssd import SsdDetector
-from drone_agent.vision.evaluate import BANDS_M, LabelledFrame, rendered_frames, score_frame
 from drone_agent.vision.fisheye import CameraCalibration
-from drone_agent.vision.progress import Progress
+from drone_agent.vision.lab.dataset import number_list, seed_list
+from drone_agent.vision.lab.evaluate import BANDS_M, LabelledFrame, rendered_frames, score_frame
+from drone_agent.vision.lab.progress import Progress
 
 FACTORS = (0.8, 0.85, 0.9, 0.95, 1.0)
 THRESHOLDS = tuple(round(0.8 + 0.01 * k, 2) for k in range(19))  # 0.80 .. 0.98

@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 
 from drone_agent.vision.anchors import iou_matrix
-from drone_agent.vision.dataset import SceneSampler
 from drone_agent.vision.detectors.ssd import SsdDetector
 from drone_agent.vision.fisheye import CameraCalibration
-from drone_agent.vision.quantize import quantize_verifier
+from drone_agent.vision.lab.dataset import SceneSampler
+from drone_agent.vision.lab.quantize import quantize_verifier
 from drone_agent.vision.verifier import (
     DEFAULT_VERIFIER_PATH,
     FLOAT_VERIFIER_PATH,

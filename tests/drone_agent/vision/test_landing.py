@@ -26,7 +26,8 @@ from drone_agent.vision.config import (
 )
 from drone_agent.vision.detectors.base import Detection
 from drone_agent.vision.fisheye import CameraCalibration, rotation_from_rpy
-from drone_agent.vision.landing import LandingPhase, LandingStep, PrecisionLander, VehicleSample
+from drone_agent.vision.landing import LandingStep, PrecisionLander, VehicleSample
+from drone_agent.vision.landing_stages import LanderStage
 from skydrop_contracts.enums import EventKind
 from skydrop_contracts.geo import LocalProjection
 
@@ -204,17 +205,17 @@ def test_lost_marker_holds_then_climbs_then_gives_up(
     sc.run(2.0, until_done=False)
     sc.blind = True
     sc.run(1.0, until_done=False)
-    assert sc.steps[-1].phase is LandingPhase.HOLDING
+    assert sc.steps[-1].stage is LanderStage.HOLDING
     assert sc.steps[-1].velocity_ned_m_s[2] == 0.0
     assert len(sc.events(EventKind.MARKER_LOST)) == 1
     down_at_hold = sc.vehicle.pos[2]
     sc.run(2.0, until_done=False)
-    assert sc.steps[-1].phase is LandingPhase.REACQUIRING
+    assert sc.steps[-1].stage is LanderStage.REACQUIRING
     assert sc.vehicle.pos[2] < down_at_hold - 0.3  # climbing (down decreases)
     sc.run(2.0, until_done=False)
     assert sc.vehicle.pos[2] > down_at_hold - 1.3  # no higher than max_climb_m
     last = sc.run(3.0)
-    assert last.give_up and last.phase is LandingPhase.POSITION_LANDING
+    assert last.give_up and last.stage is LanderStage.POSITION_LANDING
     decisions = [e[2]["decision"] for e in sc.events(EventKind.LANDING_DECISION)]
     assert decisions == ["hold", "climb", "position_land"]
 
@@ -256,7 +257,7 @@ def test_no_touchdown_within_the_landing_timeout_lands_by_position(
     sc = Scenario(renderer, world, cfg, (0.0, 0.0, -10.0))
     sc.blind = True
     last = sc.run(30.0)
-    assert last.give_up and last.phase is LandingPhase.POSITION_LANDING
+    assert last.give_up and last.stage is LanderStage.POSITION_LANDING
     assert sc.vehicle.t == pytest.approx(8.0, abs=0.1)
     (decision,) = sc.events(EventKind.LANDING_DECISION)
     assert decision[2]["decision"] == "position_land"
@@ -270,7 +271,7 @@ def test_reacquiring_resumes_the_descent(renderer: CameraRenderer, world: World)
     sc.run(1.5, until_done=False)
     sc.blind = False
     sc.run(0.2, until_done=False)
-    assert sc.steps[-1].phase is LandingPhase.DESCENDING
+    assert sc.steps[-1].stage is LanderStage.DESCENDING
     assert len(sc.events(EventKind.MARKER_REACQUIRED)) == 1
     assert sc.steps[-1].velocity_ned_m_s[2] > 0
 

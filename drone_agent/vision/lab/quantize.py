@@ -1,6 +1,6 @@
 """Quantize the verifier to int8 for the mission computer: what the detector runs.
 
-    python -m drone_agent.vision.quantize                # models/h_verifier.onnx -> h_verifier_int8.onnx
+    python -m drone_agent.vision.lab.quantize                # models/h_verifier.onnx -> h_verifier_int8.onnx
 
 ``train_verifier`` calls this after its export, so the two never disagree; run it
 alone to quantize another float verifier (``--verifier``). Static quantization
@@ -36,10 +36,10 @@ from onnxruntime.quantization import (
 )
 from onnxruntime.quantization.shape_inference import quant_pre_process
 
-from drone_agent.vision.dataset import SceneSampler
 from drone_agent.vision.detectors.ssd import DEFAULT_MODEL_PATH, SsdDetector
 from drone_agent.vision.fisheye import CameraCalibration
-from drone_agent.vision.progress import Progress
+from drone_agent.vision.lab.dataset import SceneSampler
+from drone_agent.vision.lab.progress import Progress
 from drone_agent.vision.verifier import FLOAT_VERIFIER_PATH, as_blob, crops, int8_path
 
 FLOAT_HEAD = "/head/Gemm"  # train_verifier's VerifierNet.head, as torch.onnx names it

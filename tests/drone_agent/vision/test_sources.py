@@ -10,7 +10,9 @@ import cv2
 import numpy as np
 import pytest
 
+from drone_agent.main import open_camera
 from drone_agent.sim.camera import CameraEffects, CameraRenderer
+from drone_agent.sim.camera.source import RenderedSource, ReportedPose, open_rendered
 from drone_agent.sim.camera.stream import MjpegServer
 from drone_agent.sim.world import DEFAULT_WORLD_PATH, World
 from drone_agent.vision.config import LandingConfig
@@ -19,9 +21,8 @@ from drone_agent.vision.detectors.classical import ClassicalDetector
 from drone_agent.vision.fisheye import CameraCalibration, rotation_from_rpy
 from drone_agent.vision.landing import VehicleSample
 from drone_agent.vision.pipeline import VisionPipeline, annotate, snapshot
-from drone_agent.vision.sources import ReportedPose, SourceError, open_source
+from drone_agent.vision.sources import SourceError, open_source
 from drone_agent.vision.sources.mjpeg import exposure_monotonic
-from drone_agent.vision.sources.rendered import RenderedSource
 from skydrop_contracts.geo import GeoPoint
 
 
@@ -100,8 +101,10 @@ async def test_missing_v4l2_device_and_bad_uris() -> None:
     await source.close()
     with pytest.raises(ValueError, match="unknown camera source"):
         open_source("ftp://camera")
+    with pytest.raises(ValueError, match="open_camera"):
+        open_source(f"render://{DEFAULT_WORLD_PATH}")  # the simulator's, not the flight vision's
     with pytest.raises(ValueError, match="reported pose"):
-        open_source(f"render://{DEFAULT_WORLD_PATH}")
+        open_rendered(f"render://{DEFAULT_WORLD_PATH}", None)
 
 
 async def test_rendered_source_draws_what_the_reported_pose_sees() -> None:
@@ -120,8 +123,9 @@ async def test_rendered_source_draws_what_the_reported_pose_sees() -> None:
         pos, rotation_from_rpy(0.05, -0.02, 0.3)
     )
     assert float(cv2.absdiff(frame.image, direct).mean()) < 1.0
-    uri_source = open_source(f"render://{DEFAULT_WORLD_PATH}?fps=5", pose=lambda: pose)
+    uri_source = open_camera(f"render://{DEFAULT_WORLD_PATH}?fps=5")
     assert isinstance(uri_source, RenderedSource) and uri_source.period_s == pytest.approx(0.2)
+    assert uri_source.pose() is None  # no vehicle, no pose: no frame
 
 
 def test_a_rendered_view_takes_its_height_from_the_range_finder() -> None:

@@ -7,12 +7,12 @@ import json
 import numpy as np
 import pytest
 
-from drone_agent.vision import operating_point as op
-from drone_agent.vision.dataset import SceneSampler
 from drone_agent.vision.detectors.base import Detection
 from drone_agent.vision.detectors.ssd import SCORE_THRESHOLD, SsdDetector
-from drone_agent.vision.evaluate import LabelledFrame
 from drone_agent.vision.fisheye import CameraCalibration
+from drone_agent.vision.lab import operating_point as op
+from drone_agent.vision.lab.dataset import SceneSampler
+from drone_agent.vision.lab.evaluate import LabelledFrame
 
 
 def test_the_replay_gives_what_detect_gives_at_the_detectors_own_point() -> None:

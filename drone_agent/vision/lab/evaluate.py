@@ -1,9 +1,9 @@
 """Score a detector: precision, recall, AP@0.5, marker-centre error, per height band
 and, where the lens is known, per view angle (the pad's centre off the optical axis).
 
-    python -m drone_agent.vision.evaluate                         # held-out renders, the SSD
-    python -m drone_agent.vision.evaluate --detector classical
-    python -m drone_agent.vision.evaluate --images DIR --labels DIR   # your own photos
+    python -m drone_agent.vision.lab.evaluate                         # held-out renders, the SSD
+    python -m drone_agent.vision.lab.evaluate --detector classical
+    python -m drone_agent.vision.lab.evaluate --images DIR --labels DIR   # your own photos
 
 The held-out set is rendered from the ``eval`` split of :class:`SceneSampler`:
 textures, pad designs, distractors and poses from seeds the training set
@@ -11,7 +11,7 @@ never used, in height bands over 1–15 m, with blur, brightness, noise and
 JPEG changes, plus frames with no pad at all (false detections per 1000).
 A detection is a hit when its box overlaps a pad's with IoU ≥ 0.5; the centre
 error is between the detection's centre and the pad's projected centre. Beside
-that, the centre is scored as the landing uses it (:mod:`~drone_agent.vision.scoring`):
+that, the centre is scored as the landing uses it (:mod:`~drone_agent.vision.lab.scoring`):
 a centre hit lies within ``--center-fraction`` (0.2) × the pad's larger side of
 its centre: ``center_recall`` and ``center_precision`` at the operating threshold,
 ``center_ap`` over all scores.
@@ -35,7 +35,6 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from drone_agent.vision.dataset import SceneSampler
 from drone_agent.vision.detectors import (
     DETECTOR_NAMES,
     Detector,
@@ -45,8 +44,9 @@ from drone_agent.vision.detectors import (
 )
 from drone_agent.vision.detectors.ssd import SCORE_THRESHOLD
 from drone_agent.vision.fisheye import CameraCalibration, FisheyeModel
-from drone_agent.vision.progress import Progress
-from drone_agent.vision.scoring import CENTER_FRACTION, LabelledFrame, Tally, score_frame
+from drone_agent.vision.lab.dataset import SceneSampler
+from drone_agent.vision.lab.progress import Progress
+from drone_agent.vision.lab.scoring import CENTER_FRACTION, LabelledFrame, Tally, score_frame
 
 BANDS_M = ((1.0, 3.0), (3.0, 6.0), (6.0, 10.0), (10.0, 15.0))
 #: Off the optical axis: straight below the vehicle, the rest of a level view, the fisheye's rim.

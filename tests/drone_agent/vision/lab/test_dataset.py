@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from drone_agent.sim.camera.designs import mean_luminance
-from drone_agent.vision.dataset import SceneSampler, resize_for_net
 from drone_agent.vision.detectors.classical import find_h
 from drone_agent.vision.fisheye import CameraCalibration
+from drone_agent.vision.lab.dataset import SceneSampler, resize_for_net
 
 
 @pytest.fixture(scope="module")

@@ -12,12 +12,12 @@ import pytest
 
 from drone_agent.sim.camera import Scene
 from drone_agent.sim.world import World
-from drone_agent.vision import autopilot_bench, landing_bench
 from drone_agent.vision.config import LandingConfig
 from drone_agent.vision.detectors import Detection, Detector
 from drone_agent.vision.detectors.ssd import DEFAULT_MODEL_PATH
 from drone_agent.vision.fisheye import CameraCalibration
-from tests.sim.conftest import sim_process
+from drone_agent.vision.lab import autopilot_bench, landing_bench, landing_figures, landing_run
+from tests.drone_agent.sim.conftest import sim_process
 
 
 def test_one_run_lands_on_the_marker_and_ends_with_the_figures(
@@ -57,15 +57,15 @@ def test_one_run_lands_on_the_marker_and_ends_with_the_figures(
 
 def _run(
     heights: list[float], fixes: list[float], steps: list[float], estimates: list[float]
-) -> landing_bench.RunResult:
-    scn = landing_bench.Scenario.draw(0)
+) -> landing_run.RunResult:
+    scn = landing_run.Scenario.draw(0)
     figures = dict(
         paper_rmse_m=0.1,
         paper_rmse_nav_free_m=0.1,
         paper_rmse_autopilot_frame_m=0.1,
         true_rmse_m=0.1,
     )
-    return landing_bench.RunResult(
+    return landing_run.RunResult(
         scn,
         scn.design,
         True,
@@ -88,7 +88,7 @@ def test_height_bands_pool_every_run_by_height() -> None:
         _run([8.0, 2.0], [0.3, 0.1], [8.0, 2.0, 0.2], [0.4, 0.2, 0.1]),
         _run([2.5], [0.1], [2.5], [0.0]),
     ]
-    bands = {(b["from_m"], b["to_m"]): b for b in landing_bench.height_bands(runs)}
+    bands = {(b["from_m"], b["to_m"]): b for b in landing_figures.height_bands(runs)}
     assert bands[(1.0, 3.0)]["estimate_rmse_m"] == pytest.approx((0.04 / 2) ** 0.5, abs=1e-4)
     assert bands[(1.0, 3.0)]["fix_rmse_m"] == pytest.approx(0.1)
     assert (bands[(1.0, 3.0)]["steps"], bands[(1.0, 3.0)]["fixes"]) == (2, 2)
@@ -136,14 +136,14 @@ class _Blind(Detector):
 
 def test_a_run_that_never_finds_the_marker_ends_in_a_position_landing_on_dp_n() -> None:
     config = LandingConfig(acquire_timeout_s=3.0)
-    scn = landing_bench.Scenario.draw(5)
-    r = landing_bench.run_one(scn, World.load(), CameraCalibration.load(), _Blind(), config)
+    scn = landing_run.Scenario.draw(5)
+    r = landing_run.run_one(scn, World.load(), CameraCalibration.load(), _Blind(), config)
     assert r.gave_up and r.landed
     assert r.detection_rate == 0.0 and not r.estimate_errors
     # Flown to the ground over dp_n: off by the GPS's wander since dp_n was taken, not the 0-8 m
     # the run started off the marker.
     assert r.touchdown_error_m < 1.0
-    assert r.time_to_land_s > 3.0 + 10.0 / landing_bench.PX4_LAND_SPEED_M_S * 0.9
+    assert r.time_to_land_s > 3.0 + 10.0 / landing_run.PX4_LAND_SPEED_M_S * 0.9
 
 
 def _world_with_pad(design: str, seed: int) -> tuple[World, Scene]:
@@ -162,17 +162,16 @@ def test_a_bare_h_is_painted_to_contrast_with_its_roof_and_a_pad_keeps_its_desig
     light_world, light = _world_with_pad("h_bare_border", 300049)
     dark_world, dark = _world_with_pad("h_bare_border", 300040)
     assert _roof_luminance(light) > 200 and _roof_luminance(dark) < 60
-    assert landing_bench.contrasting_paint("h_bare_border", light, light_world) == (
+    assert landing_run.contrasting_paint("h_bare_border", light, light_world) == (
         "h_bare_inverse_border"
     )
-    assert landing_bench.contrasting_paint("h_bare_border", dark, dark_world) == "h_bare_border"
+    assert landing_run.contrasting_paint("h_bare_border", dark, dark_world) == "h_bare_border"
     assert (
-        landing_bench.contrasting_paint("h_bare_inverse_border", dark, dark_world)
-        == "h_bare_border"
+        landing_run.contrasting_paint("h_bare_inverse_border", dark, dark_world) == "h_bare_border"
     )
     # A pad with its own background shows on any roof: as named.
     square_world, square = _world_with_pad("h_square", 300049)
-    assert landing_bench.contrasting_paint("h_square", square, square_world) == "h_square"
+    assert landing_run.contrasting_paint("h_square", square, square_world) == "h_square"
 
 
 @pytest.mark.slow
@@ -182,7 +181,7 @@ def test_the_autopilot_bench_flies_the_agents_landings_on_an_autopilot_over_mavl
     """``--autopilot``: the agent's controller, MAVSDK adapter and render:// camera on a
     running autopilot (here skydrop-sim, as PX4 SITL would be): a delivery's two landings,
     the destination pad's and the home pad's, each on its pad, in the table and the JSON."""
-    flat = Path(__file__).parents[2] / "drone_agent" / "sim" / "worlds" / "flat.toml"
+    flat = Path(__file__).parents[4] / "drone_agent" / "sim" / "worlds" / "flat.toml"
     with sim_process(
         "--world", str(flat), "--gps-noise", "0", "--gps-drift", "0", speed=4.0
     ) as sim:

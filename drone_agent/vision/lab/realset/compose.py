@@ -1,7 +1,7 @@
 """The proxy real-photo set: printed H pads composited into real photographs.
 
-    python -m drone_agent.vision.realset.compose --photos drone_agent/vision/realset/px4_photos \
-        --out drone_agent/vision/realset/px4_pads --seed 0
+    python -m drone_agent.vision.lab.realset.compose --photos drone_agent/vision/lab/realset/px4_photos \
+        --out drone_agent/vision/lab/realset/px4_pads --seed 0
 
 For every photograph (phone and camera photos of workbenches, floors, lawns and
 clutter; ``PROVENANCE.md``) it writes the photo itself as a frame without a pad
@@ -30,7 +30,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from drone_agent.vision.progress import Progress
+from drone_agent.vision.lab.progress import Progress
 
 SHEET_PX = 400  # the pad is drawn at this size, then warped
 FONTS = (

@@ -1,6 +1,6 @@
 """Train the SSD's second stage (:mod:`drone_agent.vision.verifier`) and export it to ONNX.
 
-    nice -n 10 python -m drone_agent.vision.train_verifier --seed 0
+    nice -n 10 python -m drone_agent.vision.lab.train_verifier --seed 0
 
 Steps: render ``--frames`` labelled training frames with :class:`SceneSampler`
 (the ``train`` split, texture pools of seed ``seed + 1``, so other grounds
@@ -12,7 +12,7 @@ a few random ones, label every box by its IoU with the pads (≥ 0.5 a pad,
 ``data/vision/``, then train a small CNN (binary cross-entropy on the label,
 smooth L1 on the box) with flips and quarter turns, and export
 ``models/h_verifier.onnx`` and its metadata JSON, and quantize it to the int8
-``models/h_verifier_int8.onnx`` the detector runs (:mod:`~drone_agent.vision.quantize`).
+``models/h_verifier_int8.onnx`` the detector runs (:mod:`~drone_agent.vision.lab.quantize`).
 Needs the ``train`` extra.
 
 Hard negatives: from epoch ``--mine-from`` on, every epoch starts by scoring
@@ -42,12 +42,12 @@ import torch
 import torch.nn.functional as F  # noqa: N812
 from torch import nn
 
-from drone_agent.vision.dataset import RENDER_VERSION, SceneSampler
 from drone_agent.vision.detectors.ssd import DEFAULT_MODEL_PATH, SsdDetector
 from drone_agent.vision.fisheye import CameraCalibration
-from drone_agent.vision.progress import Progress
-from drone_agent.vision.quantize import CALIBRATION_FRAMES, quantize_verifier
-from drone_agent.vision.train import parse_positive, training_parser
+from drone_agent.vision.lab.dataset import RENDER_VERSION, SceneSampler
+from drone_agent.vision.lab.progress import Progress
+from drone_agent.vision.lab.quantize import CALIBRATION_FRAMES, quantize_verifier
+from drone_agent.vision.lab.training_options import parse_positive, training_parser
 from drone_agent.vision.verifier import (
     BOX_SCALE,
     CROP_CONTEXT,

@@ -1,4 +1,4 @@
-"""A camera rendered from the autopilot's *reported* pose and a world file.
+"""``render://``: a camera rendered from the autopilot's *reported* pose and a world file.
 
 PX4 SITL's SIH simulator has no camera. This source asks the agent for the
 pose the autopilot reports (position and attitude from telemetry), renders
@@ -15,6 +15,10 @@ estimate's altitude, which drifts (PX4 SIH's by about 2 m over 40 minutes on
 the ground). Rendered at the estimate's altitude, a drifted estimate showed the
 pad from metres too high while the range finder read the truth, and the
 landing's fixes near the ground came out decimetres off.
+
+It lives with the simulator, not with the flight vision: the agent's ``open_camera``
+(``drone_agent/main.py``) imports it only for a ``render://`` URI, so a vehicle's vision
+never depends on the simulator.
 """
 
 from __future__ import annotations
@@ -23,12 +27,17 @@ import asyncio
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from urllib.parse import parse_qs, urlparse
 
 import numpy as np
 
 from drone_agent.sim.camera import CameraEffects, CameraRenderer
 from drone_agent.sim.world import World
-from drone_agent.vision.fisheye import CameraCalibration, rotation_from_rpy
+from drone_agent.vision.fisheye import (
+    DEFAULT_CALIBRATION_PATH,
+    CameraCalibration,
+    rotation_from_rpy,
+)
 from drone_agent.vision.sources.base import FrameSource
 from skydrop_contracts.geo import GeoPoint
 
@@ -84,3 +93,16 @@ class RenderedSource(FrameSource):
                 self._publish(await asyncio.to_thread(self.render, pose, taken - t0), taken)
             next_t = max(next_t + self.period_s, time.monotonic())
             await asyncio.sleep(max(0.0, next_t - time.monotonic()))
+
+
+def open_rendered(uri: str, pose: PoseProvider | None) -> RenderedSource:
+    """The source ``render:///path/world.toml?calibration=PATH&fps=30`` names (not started)."""
+    if pose is None:
+        raise ValueError("a render:// camera needs the autopilot's reported pose (pose=...)")
+    parsed = urlparse(uri.strip())
+    query = parse_qs(parsed.query)
+    calibration = CameraCalibration.load(
+        query.get("calibration", [str(DEFAULT_CALIBRATION_PATH)])[0]
+    )
+    fps = float(query.get("fps", ["30"])[0])
+    return RenderedSource(World.load(parsed.path), calibration, pose, fps=fps)

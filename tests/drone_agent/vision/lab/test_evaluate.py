@@ -10,9 +10,9 @@ import cv2
 import numpy as np
 import pytest
 
-from drone_agent.vision import evaluate as ev
 from drone_agent.vision.detectors.base import Detection
 from drone_agent.vision.fisheye import CameraCalibration
+from drone_agent.vision.lab import evaluate as ev
 
 
 def _frame(

@@ -1,6 +1,6 @@
 """Vision landings against a running autopilot over MAVLink: PX4 SITL, a real PX4, or skydrop-sim.
 
-    python -m drone_agent.vision.landing_bench --autopilot udpin://0.0.0.0:14540 --runs 20
+    python -m drone_agent.vision.lab.landing_bench --autopilot udpin://0.0.0.0:14540 --runs 20
 
 Where ``landing_bench`` alone closes the loop in-process (lock-step physics, no
 MAVLink), this flies the agent itself: its MAVSDK adapter, its mission
@@ -37,12 +37,12 @@ import structlog
 from pydantic import SecretStr
 
 from drone_agent.config import AgentSettings
-from drone_agent.main import build_guide
+from drone_agent.main import build_vision_landing
 from drone_agent.mission.context import MissionContext
 from drone_agent.mission.controller import Controller
 from drone_agent.outbox import Outbox
-from drone_agent.vehicle.mavsdk_vehicle import MavsdkVehicle
-from drone_agent.vision.progress import Progress
+from drone_agent.vehicle.mavsdk import MavsdkVehicle
+from drone_agent.vision.lab.progress import Progress
 from skydrop_contracts.enums import AgentState, CommandAction, EventKind
 from skydrop_contracts.geo import GeoPoint, LocalProjection, distance_m
 from skydrop_contracts.link import AssignDelivery, Command, LandingSettings, ParcelInfo
@@ -198,7 +198,7 @@ async def _deliveries(
     runs: int,
     progress: Progress,
 ) -> list[Landing]:
-    guide = build_guide(settings, vehicle)
+    vision = build_vision_landing(settings, vehicle)
     outbox = await Outbox.open(settings.state_dir / "agent.sqlite3")
     recorder = _Recorder()
 
@@ -210,7 +210,7 @@ async def _deliveries(
         settings=settings,
         gcs_link_down_s=lambda: None,
         take_snapshot=no_snapshot,
-        guide=guide,
+        vision=vision,
     )
     controller = Controller(ctx, outbox, recorder)
     task = asyncio.create_task(controller.run())
@@ -248,8 +248,8 @@ async def _deliveries(
     finally:
         task.cancel()
         await asyncio.gather(task, return_exceptions=True)
-        if guide is not None:
-            await guide.close()
+        if vision is not None:
+            await vision.close()
         await outbox.close()
     return landings
 
