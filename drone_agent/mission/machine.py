@@ -15,8 +15,8 @@ from __future__ import annotations
 
 from enum import StrEnum
 
+from skydrop_contracts.enums import AIRBORNE_STATES, TERMINAL_STATES, CommandAction
 from skydrop_contracts.enums import AgentState as S
-from skydrop_contracts.enums import CommandAction
 
 
 class Trigger(StrEnum):
@@ -43,22 +43,9 @@ class Trigger(StrEnum):
     FAULT = "fault"
 
 
-TERMINAL = frozenset({S.COMPLETED, S.ABORTED, S.FAILED})
-#: States in which the agent is flying the vehicle (or has it in the air).
-AIRBORNE = frozenset(
-    {
-        S.TAKEOFF,
-        S.ENROUTE,
-        S.APPROACH,
-        S.PRECISION_LANDING,
-        S.POSITION_LANDING,
-        S.RETURN_TAKEOFF,
-        S.RETURNING,
-        S.HOME_LANDING,
-        S.EMERGENCY_LANDING,
-        S.RETURN_HOME,
-    }
-)
+# The terminal and the airborne states, as the GCS and the UI know them too.
+TERMINAL = TERMINAL_STATES
+AIRBORNE = AIRBORNE_STATES
 #: Airborne states before the parcel drop (the link-loss policy applies to them).
 OUTBOUND = frozenset({S.TAKEOFF, S.ENROUTE, S.APPROACH, S.PRECISION_LANDING, S.POSITION_LANDING})
 

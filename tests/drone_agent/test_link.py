@@ -211,8 +211,8 @@ async def test_commands_get_results_and_assignments_are_acked(gcs: Gcs, outbox: 
     replies: list[Any] = []
     assign = AssignDelivery(
         delivery_id=5,
-        points=[{"lat": 1, "lon": 1, "alt_amsl": 1}, {"lat": 1.001, "lon": 1, "alt_amsl": 1}],  # type: ignore[list-item]
-        parcel={"parcel_id": 1, "tracking_code": "T", "weight_kg": 1},  # type: ignore[arg-type]
+        points=[{"lat": 1, "lon": 1, "alt_amsl": 1}, {"lat": 1.001, "lon": 1, "alt_amsl": 1}],
+        parcel={"parcel_id": 1, "tracking_code": "T", "weight_kg": 1},
     )
 
     async def talk(ws: ServerConnection, hello: Hello) -> None:

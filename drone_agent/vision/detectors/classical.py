@@ -193,7 +193,7 @@ def _is_h(
     if area < min_area:
         return None
     hull = cv2.convexHull(contour, returnPoints=False)
-    hull_area = cv2.contourArea(contour[hull[:, 0]])
+    hull_area = cv2.contourArea(contour[hull[:, 0].astype(np.intp)])
     if hull_area <= 0:
         return None
     solidity = area / hull_area  # unchanged by the affine distortion of an oblique view

@@ -258,7 +258,7 @@ def run_one(
     es = np.array([e[2] for e in log]).reshape(-1, 2)
     nav = np.array([e[3] for e in log]).reshape(-1, 2)
     es_autopilot = np.array([e[5] for e in log]).reshape(-1, 2)
-    seen = np.array([e[1] is not None for e in log], bool)
+    with_fix = np.array([e[1] is not None for e in log], bool)
     fx = np.array([e[1] for e in log if e[1] is not None]).reshape(-1, 2)
     fx_nav = np.array([e[4] for e in log if e[1] is not None]).reshape(-1, 2)
     descent = heights <= start_height_m + 0.5
@@ -285,8 +285,8 @@ def run_one(
         paper_rmse_nav_free_m=paper(es - nav),
         paper_rmse_autopilot_frame_m=paper(es_autopilot),
         true_rmse_m=_rmse(estimate_errors),
-        fix_true_rmse_m=_rmse(fix_errors[descent[seen]]),
-        heights=heights[seen].tolist(),
+        fix_true_rmse_m=_rmse(fix_errors[descent[with_fix]]),
+        heights=heights[with_fix].tolist(),
         fix_errors=np.hypot(*fix_errors.T).tolist() if len(fx) else [],
         estimate_heights=heights[descent].tolist(),
         estimate_errors=np.hypot(*estimate_errors.T).tolist() if len(estimate_errors) else [],

@@ -142,7 +142,7 @@ def main(argv: list[str] | None = None) -> int:
     # Keep every box a grid point could accept: the replay applies the real cut.
     floor = min(args.thresholds) * min(args.factors)
     try:
-        detector = SsdDetector(score_threshold=floor, **options)  # type: ignore[arg-type]
+        detector = SsdDetector(score_threshold=floor, **options)
     except (ValueError, FileNotFoundError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

@@ -123,9 +123,9 @@ class SSDLite(nn.Module):
             *self.cls_heads,
             *self.reg_heads,
         ]:  # small outputs at the start (RetinaNet's init)
-            nn.init.normal_(head[-1].weight, std=0.01)  # type: ignore[index, arg-type]
+            nn.init.normal_(head[-1].weight, std=0.01)
         for head in self.cls_heads:  # and call everything background: the focal-loss prior
-            nn.init.constant_(head[-1].bias, -4.6)  # type: ignore[index, arg-type]
+            nn.init.constant_(head[-1].bias, -4.6)  # type: ignore[index]
 
     def forward(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         feats = []

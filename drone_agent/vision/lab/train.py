@@ -61,7 +61,8 @@ def train(args: argparse.Namespace) -> dict[str, object]:
     elif args.init:  # or from a checkpoint of an earlier run
         model.load_state_dict(torch.load(args.init, map_location="cpu"))
     folded = fold_frozen_norms(model) if frozen_norms else []
-    model = model.to(memory_format=torch.channels_last)
+    # Module.to takes memory_format (torch's documented call); its type overloads leave it out.
+    model = model.to(memory_format=torch.channels_last)  # type: ignore[call-overload]
     opt = torch.optim.AdamW(model.parameters(), lr=args.lr, weight_decay=args.weight_decay)
     steps_per_epoch = math.ceil(len(ds) / args.batch)
     total = steps_per_epoch * args.epochs

@@ -81,7 +81,7 @@ def _chunk(seed: int, k: int, n: int, size: int, cache_dir: Path) -> dict[str, n
         "ignore": np.concatenate(ignores).reshape(-1, 4),
     }
     cache_dir.mkdir(parents=True, exist_ok=True)
-    np.savez(path, **data)
+    np.savez(path, allow_pickle=True, **data)
     return data
 
 
@@ -107,6 +107,7 @@ class RenderedFrames(
     def __getitem__(self, i: int) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, int]:
         rng = np.random.default_rng([self.seed, self.epoch, i])
         img = cv2.imdecode(self._slice("jpeg", "jpeg_end", i), cv2.IMREAD_COLOR)
+        assert img is not None
         boxes = self._slice("boxes", "box_end", i).copy()
         centers = self._slice("centers", "box_end", i).copy()
         ignore = self._slice("ignore", "ignore_end", i).copy()

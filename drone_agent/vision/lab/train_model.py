@@ -85,6 +85,7 @@ def load_onnx_weights(model: SSDLite, path: str) -> None:
                 conv.bias.copy_(bias)
             else:
                 bn = norm_after[conv]
+                assert bn.running_mean is not None and bn.running_var is not None
                 bn.weight.fill_(1.0)
                 bn.bias.copy_(bias)
                 bn.running_mean.zero_()
@@ -108,6 +109,7 @@ def fold_frozen_norms(model: SSDLite) -> list[FoldedNorm]:
         for i in range(len(seq) - 1):
             conv, bn = seq[i], seq[i + 1]
             if isinstance(conv, torch.nn.Conv2d) and isinstance(bn, torch.nn.BatchNorm2d):
+                assert bn.running_mean is not None and bn.running_var is not None
                 scale = bn.weight / torch.sqrt(bn.running_var + bn.eps)
                 with torch.no_grad():
                     conv.weight.mul_(scale.view(-1, 1, 1, 1))
@@ -125,6 +127,7 @@ def restore_norms(folded: list[FoldedNorm]) -> None:
         conv = seq[i]
         assert isinstance(conv, torch.nn.Conv2d) and conv.bias is not None
         bn = torch.nn.BatchNorm2d(conv.out_channels).to(conv.weight.device)
+        assert bn.running_var is not None
         with torch.no_grad():
             bn.bias.copy_(conv.bias)
             bn.running_var.fill_(1.0 - bn.eps)

@@ -187,6 +187,7 @@ def build_dataset(
                     cache_dir.mkdir(parents=True, exist_ok=True)
                     np.savez(
                         _chunk_path(cache_dir, source, k, frames),
+                        allow_pickle=True,
                         **{key: np.concatenate([p[key] for p in parts[k]]) for key in part},
                     )
                     parts[k] = []

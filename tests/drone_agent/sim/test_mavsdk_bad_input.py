@@ -8,6 +8,8 @@ import random
 import socket
 import struct
 import time
+from functools import partial
+from typing import Any
 
 import pytest
 from mavsdk.asyncio.plugins.mission_raw.mission_raw import MissionRawAsync
@@ -58,13 +60,17 @@ def test_commands_and_requests_get_px4s_results(sim: SimHandle) -> None:
     ]  # PX4: silence
 
 
+def _requests(seq: int, m: Any) -> bool:
+    return bool(m.seq == seq)
+
+
 def _raw_upload(sim: SimHandle, items: list[tuple[int, int]]) -> int:
     """Upload (frame, command) items over the GCS link; the MISSION_ACK type PX4 ends with."""
     gcs = sim.gcs
     since = time.monotonic()
     gcs.conn.mav.mission_count_send(1, 1, len(items), mav.MAV_MISSION_TYPE_MISSION)
     for seq, (frame, command) in enumerate(items):
-        gcs.wait_for("MISSION_REQUEST_INT", lambda m, s=seq: m.seq == s, timeout=15, since=since)
+        gcs.wait_for("MISSION_REQUEST_INT", partial(_requests, seq), timeout=15, since=since)
         gcs.conn.mav.mission_item_int_send(
             1, 1, seq, frame, command, 0, 1, 0, 0, 0, 0, 363831000, 1273663000, 90.0, 0
         )

@@ -10,7 +10,7 @@ import cv2
 import numpy as np
 import pytest
 
-from drone_agent.sim.camera import CameraEffects, CameraRenderer
+from drone_agent.sim.camera import CameraEffects, CameraRenderer, MarkerProjection
 from drone_agent.sim.world import World
 from drone_agent.vision.anchors import iou_matrix
 from drone_agent.vision.detectors import make_detector
@@ -24,6 +24,7 @@ from drone_agent.vision.detectors.ssd import (
     classical_h_near,
 )
 from drone_agent.vision.fisheye import CameraCalibration, rotation_from_rpy
+from tests.support.narrow import known
 
 from .conftest import marker_down
 
@@ -42,7 +43,7 @@ def _view(
     dn: float,
     de: float,
     rpy: tuple[float, float, float],
-):  # noqa: ANN202
+) -> tuple[np.ndarray, MarkerProjection]:
     m = world.marker("destination")
     pos = np.array([m.north_m + dn, m.east_m + de, marker_down(world) - h])
     R = rotation_from_rpy(*(math.radians(a) for a in rpy))  # noqa: N806
@@ -66,7 +67,7 @@ def noisy_renderer(renderer: CameraRenderer) -> CameraRenderer:
 @pytest.mark.parametrize("view", VIEWS)
 def test_ssd_finds_the_pad_and_its_centre(
     ssd: SsdDetector, renderer: CameraRenderer, world: World, view: tuple
-) -> None:  # type: ignore[type-arg]
+) -> None:
     """Found in every one of five noise draws; the centre within 2 px at the median.
 
     When the H's outline is lost in a draw's noise (about 1 in 30 at 14 m), the centre is
@@ -81,7 +82,7 @@ def test_ssd_finds_the_pad_and_its_centre(
         best = detections[0]
         assert iou_matrix(np.array([best.box_px]), np.array([proj.bbox_px]))[0, 0] > 0.5
         assert ssd.score_threshold <= best.score <= 1.0
-        errors.append(math.dist(best.center_px, proj.center_px))
+        errors.append(math.dist(best.center_px, known(proj.center_px)))
     assert float(np.median(errors)) < 2.0 and max(errors) < 6.0, errors
 
 
@@ -98,7 +99,7 @@ def test_a_close_pads_centre_is_the_h_fit_on_its_shrunk_crop(
         x0, y0, x1, y1 = detection.box_px
         assert max(x1 - x0, y1 - y0) > 3 * REFINE_MAX_SIDE_PX
         assert detection.outline_px is not None  # the centre is the H fit's
-        errors.append(math.dist(detection.center_px, proj.center_px))
+        errors.append(math.dist(detection.center_px, known(proj.center_px)))
     assert max(errors) < 1.0, errors
 
 
@@ -140,7 +141,7 @@ def test_a_pad_the_second_stage_does_not_confirm_is_a_candidate(
     best = sighting.candidates[0]
     assert iou_matrix(np.array([best.box_px]), np.array([proj.bbox_px]))[0, 0] > 0.5
     assert CANDIDATE_SCORE <= best.score < 1.0  # the network's own score, not the verifier's
-    assert math.dist(best.center_px, proj.center_px) < 15.0  # the network's own centre
+    assert math.dist(best.center_px, known(proj.center_px)) < 15.0  # the network's own centre
 
 
 def test_the_classical_detector_has_no_candidates(renderer: CameraRenderer, world: World) -> None:
@@ -150,11 +151,11 @@ def test_the_classical_detector_has_no_candidates(renderer: CameraRenderer, worl
 
 
 @pytest.mark.parametrize("view", VIEWS[:3])
-def test_classical_finds_a_clean_pad(renderer: CameraRenderer, world: World, view: tuple) -> None:  # type: ignore[type-arg]
+def test_classical_finds_a_clean_pad(renderer: CameraRenderer, world: World, view: tuple) -> None:
     image, proj = _view(renderer, world, *view)
     detections = make_detector("classical", lens=renderer.calibration.model).detect(image)
     assert detections
-    assert min(math.dist(d.center_px, proj.center_px) for d in detections) < 2.0
+    assert min(math.dist(d.center_px, known(proj.center_px)) for d in detections) < 2.0
 
 
 def _drawn(outline: np.ndarray, transform: np.ndarray) -> np.ndarray:
@@ -222,7 +223,7 @@ def test_runtime_never_imports_torch() -> None:
 
 def test_the_second_opinion_finds_an_upright_h_centred_on_a_proposal() -> None:
     gray = _drawn(H_OUTLINE, np.array([[2.0, 0.0], [0.0, 2.0]]))  # 84 x 120 px, on (150, 150)
-    score, center, outline = classical_h_near(gray, np.array([70.0, 70.0, 230.0, 230.0]))
+    score, center, outline = known(classical_h_near(gray, np.array([70.0, 70.0, 230.0, 230.0])))
     assert score >= 0.9 and math.dist(center, (150, 150)) < 1.5
     assert outline[:, 1].min() == pytest.approx(90.0, abs=2.0)  # in frame pixels
     # A proposal off the H (its centre 60 px away) or on a sheared T gets no second opinion.

@@ -21,14 +21,17 @@ from drone_agent.vision.geolocate import (
     rotation_ned_ocam,
 )
 from skydrop_contracts.geo import distance_m
+from tests.support.narrow import known
 
 from .conftest import RANGEFINDER_BODY_M, marker_down, range_reading
 
 
-def _poses(rng: np.random.Generator, renderer: CameraRenderer, world: World, n: int):  # noqa: ANN202
+def _poses(
+    rng: np.random.Generator, renderer: CameraRenderer, world: World, n: int
+) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
     """Random vehicle poses (0.5–15 m, tilt ≤ 25°) that see the marker, spread over the image."""
     m = world.marker("destination")
-    out = []
+    out: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
     while len(out) < n:
         h = float(rng.uniform(0.5, 15.0))
         tilt = math.radians(float(rng.uniform(0, 25)))
@@ -40,7 +43,7 @@ def _poses(rng: np.random.Generator, renderer: CameraRenderer, world: World, n: 
         pos = np.array([m.north_m + off[0], m.east_m + off[1], marker_down(world) - h])
         proj = renderer.project_marker("destination", pos, R)
         if proj.visible:
-            out.append((pos, R, proj.center_px))
+            out.append((pos, R, known(proj.center_px)))
     return out
 
 
@@ -66,7 +69,7 @@ def test_lat_lon_of_the_fix_is_the_worlds_marker(
     m = world.marker("destination")
     pos = np.array([m.north_m + 2.0, m.east_m - 3.0, marker_down(world) - 9.0])
     R = rotation_from_rpy(0.1, -0.05, 1.0)  # noqa: N806
-    center = renderer.project_marker("destination", pos, R).center_px
+    center = known(renderer.project_marker("destination", pos, R).center_px)
     h = lens_height_from_range(
         calibration, range_reading(pos, R, marker_down(world)), R, RANGEFINDER_BODY_M
     )
@@ -98,7 +101,7 @@ def test_calibration_error_gives_a_bounded_error(
     truth = np.array([m.north_m, m.east_m, marker_down(world)])
     errors = []
     for pos, R, _ in _poses(np.random.default_rng(9), true_view, world, 60):  # noqa: N806
-        center = true_view.project_marker("destination", pos, R).center_px
+        center = known(true_view.project_marker("destination", pos, R).center_px)
         h = lens_height_from_range(
             calibration, range_reading(pos, R, truth[2]), R, RANGEFINDER_BODY_M
         )

@@ -14,6 +14,7 @@ from pydantic import ValidationError
 from drone_agent.vision.config import DescentProfile, EstimateFilter, LandingConfig
 from drone_agent.vision.filters import KalmanFix, LatestFix, RelativeKalman, make_filter
 from drone_agent.vision.guidance import descent_speed, heading_rotation, horizontal_velocity
+from tests.support.narrow import known
 
 
 def test_pd_law_applies_per_axis_gains_in_the_heading_frame() -> None:
@@ -79,7 +80,7 @@ def test_gated_profile_holds_until_inside_the_gate() -> None:
 )
 def test_bad_config_is_refused(bad: dict[str, object]) -> None:
     with pytest.raises(ValidationError):
-        LandingConfig(**bad)  # type: ignore[arg-type]
+        LandingConfig(**bad)
 
 
 def test_kalman_beats_the_latest_fix_on_noisy_fixes_and_rejects_outliers() -> None:
@@ -97,13 +98,13 @@ def test_kalman_beats_the_latest_fix_on_noisy_fixes_and_rejects_outliers() -> No
         else:
             accepted += kf.update(k / 10, fix, h)
         latest.update(k / 10, fix, h)
-        err_kf.append(np.linalg.norm(kf.estimate_ned_m[:2] - truth[:2]))
-        err_latest.append(np.linalg.norm(latest.estimate_ned_m[:2] - truth[:2]))
+        err_kf.append(np.linalg.norm(known(kf.estimate_ned_m)[:2] - truth[:2]))
+        err_latest.append(np.linalg.norm(known(latest.estimate_ned_m)[:2] - truth[:2]))
     assert accepted >= 195  # a 99.9 % gate drops almost no genuine fix
     assert np.sqrt(np.mean(np.square(err_kf[20:]))) < 0.5 * np.sqrt(
         np.mean(np.square(err_latest[20:]))
     )
-    assert kf.estimate_ned_m[2] == pytest.approx(truth[2])
+    assert known(kf.estimate_ned_m)[2] == pytest.approx(truth[2])
 
 
 def test_kalman_follows_a_marker_that_really_moved() -> None:
@@ -112,7 +113,7 @@ def test_kalman_follows_a_marker_that_really_moved() -> None:
         kf.update(k * 0.1, np.array([0.0, 0.0, 0.0]), 5.0)
     for k in range(20, 40):
         kf.update(k * 0.1, np.array([5.0, 0.0, 0.0]), 5.0)
-    assert kf.estimate_ned_m[0] == pytest.approx(5.0, abs=0.05)
+    assert known(kf.estimate_ned_m)[0] == pytest.approx(5.0, abs=0.05)
 
 
 def test_relative_filter_is_immune_to_the_drift_of_the_position_estimate() -> None:

@@ -30,6 +30,7 @@ from drone_agent.vision.landing import LandingStep, PrecisionLander, VehicleSamp
 from drone_agent.vision.landing_stages import LanderStage
 from skydrop_contracts.enums import EventKind
 from skydrop_contracts.geo import LocalProjection
+from tests.support.narrow import known
 
 from .conftest import marker_down, range_reading
 
@@ -79,6 +80,10 @@ class Scenario:
         self.unconfirmed_below_m: float | None = None
         self.candidate_shift_px = 25.0
 
+    def stage(self) -> LanderStage:
+        """The lander's stage after the latest step."""
+        return self.steps[-1].stage
+
     def nav_error(self) -> np.ndarray:
         return self.gps_wander_m_s * self.vehicle.t
 
@@ -97,7 +102,7 @@ class Scenario:
         proj = self.renderer.project_marker("destination", v.pos, v.R)
         if self.blind or not proj.visible or proj.bbox_px is None:
             return []
-        c = proj.center_px
+        c = known(proj.center_px)
         return [Detection(box_px=proj.bbox_px, center_px=(float(c[0]), float(c[1])), score=0.9)]
 
     def sighting(self) -> tuple[list[Detection], list[Detection]]:
@@ -185,11 +190,11 @@ def test_keeps_the_last_estimate_when_the_marker_is_not_seen(
 ) -> None:
     sc = Scenario(renderer, world, LandingConfig(filter=EstimateFilter.NONE), (1.0, 1.0, -8.0))
     sc.run(1.0, until_done=False)
-    before = sc.steps[-1].estimate_ned_m.copy()
+    before = known(sc.steps[-1].estimate_ned_m).copy()
     sc.blind = True
     sc.run(0.4, until_done=False)
     assert not sc.steps[-1].detected and sc.steps[-1].fix_ned_m is None
-    assert np.array_equal(sc.steps[-1].estimate_ned_m, before)
+    assert np.array_equal(known(sc.steps[-1].estimate_ned_m), before)
     # The marker in the landing's frame (its odometry: the vehicle moved by its velocity).
     truth = sc.lander.frame.to_landing(sc.vehicle.t, sc.truth)
     assert np.linalg.norm(before[:2] - truth[:2]) < 0.02
@@ -205,12 +210,12 @@ def test_lost_marker_holds_then_climbs_then_gives_up(
     sc.run(2.0, until_done=False)
     sc.blind = True
     sc.run(1.0, until_done=False)
-    assert sc.steps[-1].stage is LanderStage.HOLDING
+    assert sc.stage() is LanderStage.HOLDING
     assert sc.steps[-1].velocity_ned_m_s[2] == 0.0
     assert len(sc.events(EventKind.MARKER_LOST)) == 1
     down_at_hold = sc.vehicle.pos[2]
     sc.run(2.0, until_done=False)
-    assert sc.steps[-1].stage is LanderStage.REACQUIRING
+    assert sc.stage() is LanderStage.REACQUIRING
     assert sc.vehicle.pos[2] < down_at_hold - 0.3  # climbing (down decreases)
     sc.run(2.0, until_done=False)
     assert sc.vehicle.pos[2] > down_at_hold - 1.3  # no higher than max_climb_m
@@ -238,7 +243,7 @@ def test_a_marker_seen_now_and_then_does_not_ratchet_the_vehicle_up(
     # sighting happened (up in the climb), or a pad seen in one frame of 60 lifts the vehicle away.
     cfg = LandingConfig(lost_climb_after_s=1.0, max_climb_m=2.0, lost_give_up_s=30.0)
     sc = Scenario(renderer, world, cfg, (0.0, 0.0, -10.0))
-    while sc.run(DT, until_done=False).height_m > 4.0:
+    while known(sc.run(DT, until_done=False).height_m) > 4.0:
         pass
     lost_down = sc.vehicle.pos[2]
     top = _flicker(sc, 25.0, every_s=3.0)
@@ -279,7 +284,7 @@ def test_reacquiring_resumes_the_descent(renderer: CameraRenderer, world: World)
 def test_below_the_blind_height_the_descent_goes_on(renderer: CameraRenderer, world: World) -> None:
     sc = Scenario(renderer, world, LandingConfig(), (0.0, 0.0, -2.0))
     sc.run(3.0, until_done=False)  # down to ~1 m lens height
-    while sc.steps[-1].height_m > 0.8:
+    while known(sc.steps[-1].height_m) > 0.8:
         sc.run(DT, until_done=False)
     sc.blind = True
     last = sc.run(10.0)
@@ -293,9 +298,9 @@ def test_below_the_blind_height_fixes_do_not_move_the_estimate(
     """A partial pad's centroid is biased near the ground: the estimate from above is kept."""
     sc = Scenario(renderer, world, LandingConfig(), (0.0, 0.0, -2.0))
     sc.run(3.0, until_done=False)
-    while sc.steps[-1].height_m > 0.9:
+    while known(sc.steps[-1].height_m) > 0.9:
         sc.run(DT, until_done=False)
-    held = sc.steps[-1].estimate_ned_m.copy()
+    held = known(sc.steps[-1].estimate_ned_m).copy()
     true_detections = sc.detections
 
     def off_centre() -> list[Detection]:  # the detections now point ~0.5 m off
@@ -307,8 +312,8 @@ def test_below_the_blind_height_fixes_do_not_move_the_estimate(
     sc.detections = off_centre  # type: ignore[method-assign]
     last = sc.run(10.0)
     assert last.touchdown
-    assert np.hypot(*(last.estimate_ned_m[:2] - held[:2])) < 0.05
-    assert not any(s.detected for s in sc.steps if s.height_m < 1.0)
+    assert np.hypot(*(known(last.estimate_ned_m)[:2] - held[:2])) < 0.05
+    assert not any(s.detected for s in sc.steps if known(s.height_m) < 1.0)
 
 
 def test_not_found_position_landing(renderer: CameraRenderer, world: World) -> None:
@@ -367,14 +372,14 @@ def test_a_far_false_detection_does_not_move_the_estimate(
 ) -> None:
     sc = Scenario(renderer, world, LandingConfig(), (0.0, 0.0, -8.0))
     sc.run(1.0, until_done=False)
-    before = sc.steps[-1].estimate_ned_m.copy()
+    before = known(sc.steps[-1].estimate_ned_m).copy()
     true = sc.detections()[0]
     false = Detection(box_px=(10, 10, 40, 40), center_px=(25.0, 25.0), score=0.99)
     step = sc.lander.update(sc.sample(), [false])
     assert not step.detected
-    assert np.allclose(step.estimate_ned_m, before)
+    assert np.allclose(known(step.estimate_ned_m), before)
     step = sc.lander.update(sc.sample(), [false, true])  # both seen: the one near the estimate wins
-    assert step.detected and np.linalg.norm(step.fix_ned_m[:2] - sc.truth[:2]) < 0.05
+    assert step.detected and np.linalg.norm(known(step.fix_ned_m)[:2] - sc.truth[:2]) < 0.05
 
 
 def test_a_frame_from_an_older_pose_is_geolocated_from_that_pose(
@@ -390,14 +395,14 @@ def test_a_frame_from_an_older_pose_is_geolocated_from_that_pose(
     sc.vehicle.t += 0.2
     now = sc.sample()
     step = sc.lander.update(now, detections, seen=taken)
-    assert step.detected and np.linalg.norm(step.fix_ned_m[:2] - sc.truth[:2]) < 0.05
+    assert step.detected and np.linalg.norm(known(step.fix_ned_m)[:2] - sc.truth[:2]) < 0.05
     # ... and the step steers from where the vehicle is now.
     assert step.offset_m == pytest.approx(
         np.hypot(*(sc.truth[:2] - now.position_ned_m[:2])), abs=0.05
     )
     # The same detections taken as if seen now put the marker where the vehicle's move put it.
     stale = sc.lander.update(now, detections)
-    assert np.linalg.norm(stale.fix_ned_m[:2] - sc.truth[:2] - [0.5, 0.3]) < 0.05
+    assert np.linalg.norm(known(stale.fix_ned_m)[:2] - sc.truth[:2] - [0.5, 0.3]) < 0.05
 
 
 def test_a_sample_between_two_is_interpolated_in_position_attitude_and_range() -> None:
@@ -452,7 +457,7 @@ def test_a_range_reading_off_the_roof_is_not_the_height(
 
 def _down_to(sc: Scenario, height_m: float) -> None:
     sc.run(3.0, until_done=False)
-    while sc.steps[-1].height_m > height_m:
+    while known(sc.steps[-1].height_m) > height_m:
         sc.run(DT, until_done=False)
 
 
@@ -492,7 +497,7 @@ def test_a_dip_of_the_range_under_a_held_height_is_not_a_touchdown(
     config = LandingConfig(gate_timeout_s=60.0)
     sc = DippingRange(renderer, world, config, (0.0, 0.0, -2.0))
     sc.run(3.0, until_done=False)
-    while sc.sample().range_m > 0.25:
+    while known(sc.sample().range_m) > 0.25:
         sc.run(DT, until_done=False)
     sc.vehicle.vel[:2] = (2.0, 0.0)  # a gust, then a wind that keeps it 0.4 m off
     sc.vehicle.wind[:2] = (0.4 * config.kp[0], 0.0)
@@ -500,7 +505,7 @@ def test_a_dip_of_the_range_under_a_held_height_is_not_a_touchdown(
     sc.run(4.0, until_done=False)
     held = sc.steps[-40:]
     assert all(s.velocity_ned_m_s[2] == 0.0 for s in held)
-    true_range = Scenario.sample(sc).range_m  # held within a few cm of the touchdown range
+    true_range = known(Scenario.sample(sc).range_m)  # held within a few cm of the touchdown range
     assert config.touchdown_range_m < true_range < config.touchdown_range_m + 0.03
     assert not any(s.touchdown for s in sc.steps)
     assert np.hypot(*(sc.vehicle.pos[:2] - sc.truth[:2])) > 0.3
@@ -518,12 +523,12 @@ def test_over_the_pad_the_touchdown_range_is_a_touchdown_though_the_look_ahead_h
     config = LandingConfig()
     sc = Scenario(renderer, world, config, (0.0, 0.0, -2.0))
     sc.run(3.0, until_done=False)
-    while sc.sample().range_m > config.touchdown_range_m + 0.02:
+    while known(sc.sample().range_m) > config.touchdown_range_m + 0.02:
         sc.run(DT, until_done=False)
     sc.vehicle.vel[:2] = (0.6, 0.0)  # carried off at 0.6 m/s: 0.3 m ahead, the gate closes
     held = sc.run(DT, until_done=False)
     assert held.velocity_ned_m_s[2] == 0.0 and not held.touchdown
-    while sc.sample().range_m > config.touchdown_range_m:  # still sinking: the vertical lag
+    while known(sc.sample().range_m) > config.touchdown_range_m:  # still sinking: the vertical lag
         held = sc.run(DT, until_done=False)
         assert held.velocity_ned_m_s[2] == 0.0 and not held.touchdown
     off = np.hypot(*(sc.vehicle.pos[:2] - sc.truth[:2]))
@@ -551,7 +556,7 @@ def test_wind_that_never_lets_it_settle_ends_in_a_landing_after_the_gate_timeout
     assert last.touchdown
     decisions = [e[2]["decision"] for e in sc.events(EventKind.LANDING_DECISION)]
     assert decisions == ["gate_timeout", "touchdown"]
-    held = [s for s in sc.steps if s.velocity_ned_m_s[2] == 0.0 and s.height_m < 1.0]
+    held = [s for s in sc.steps if s.velocity_ned_m_s[2] == 0.0 and known(s.height_m) < 1.0]
     assert len(held) * DT == pytest.approx(3.0, abs=0.2)
 
 
@@ -576,10 +581,10 @@ def test_gps_wander_does_not_move_the_estimate_in_the_odometry_frame(
     anchored = odometry.truth[:2] + wander[:2] * first_sighting
     assert np.max(np.hypot(*(estimates - anchored).T)) < 0.08  # the fixes from 10 m: a few cm
     # L carried into the autopilot's frame now: the marker where PX4's drifted frame puts it.
-    target = LocalProjection.at(world.origin).to_ned(last.target_geo)
+    target = LocalProjection.at(world.origin).to_ned(known(last.target_geo))
     in_autopilot = odometry.truth[:2] + odometry.nav_error()[:2]
     assert np.hypot(target.north_m - in_autopilot[0], target.east_m - in_autopilot[1]) < 0.05
-    geo = LocalProjection.at(world.origin).to_ned(last.estimate_geo)
+    geo = LocalProjection.at(world.origin).to_ned(known(last.estimate_geo))
     assert np.hypot(geo.north_m - anchored[0], geo.east_m - anchored[1]) < 0.05
 
     # In the autopilot's frame the same landing's estimate slides with the wander.
@@ -588,7 +593,7 @@ def test_gps_wander_does_not_move_the_estimate_in_the_odometry_frame(
     navigation.gps_wander_m_s = wander
     last = navigation.run(180.0)
     assert last.touchdown and np.hypot(*(navigation.vehicle.pos[:2] - navigation.truth[:2])) < 0.05
-    assert np.hypot(*(last.estimate_ned_m[:2] - anchored)) > 0.5
+    assert np.hypot(*(known(last.estimate_ned_m)[:2] - anchored)) > 0.5
 
 
 def _decisions(sc: Scenario) -> list[str]:
@@ -608,7 +613,7 @@ def test_a_pad_seen_but_not_confirmed_close_up_is_landed_on_by_the_estimate_from
     assert _decisions(sc) == ["track_unconfirmed", "touchdown"]
     # L did not move after the last confirmed fix, though the candidates' centres are 25 px off.
     confirmed = [i for i, st in enumerate(sc.steps) if st.detected]
-    held = np.array([st.estimate_ned_m[:2] for st in sc.steps[confirmed[-1] :]])
+    held = np.array([known(st.estimate_ned_m)[:2] for st in sc.steps[confirmed[-1] :]])
     assert np.max(np.hypot(*(held - held[0]).T)) < 1e-6
     assert all(not st.detected for st in sc.steps[confirmed[-1] + 1 :])
 

@@ -24,6 +24,7 @@ from drone_agent.vision.pipeline import VisionPipeline, annotate, snapshot
 from drone_agent.vision.sources import SourceError, open_source
 from drone_agent.vision.sources.mjpeg import exposure_monotonic
 from skydrop_contracts.geo import GeoPoint
+from tests.support.narrow import known
 
 
 def _numbered(n: int) -> np.ndarray:
@@ -42,8 +43,7 @@ async def test_mjpeg_source_reads_the_simulators_stream() -> None:
 
     async with MjpegServer(provider, fps=30) as server:
         async with open_source(server.url) as source:
-            frames = [await source.read(timeout_s=5) for _ in range(4)]
-    assert all(f is not None for f in frames)
+            frames = [known(await source.read(timeout_s=5)) for _ in range(4)]
     assert [f.seq for f in frames] == sorted({f.seq for f in frames})  # always newer
     widths = [int((f.image[360, :, 0] > 100).sum()) for f in frames]
     assert widths == sorted(widths) and widths[0] >= 100
@@ -81,7 +81,7 @@ async def test_http_error_is_a_clear_source_error() -> None:
 
 async def test_video_file_source_replays_then_ends(tmp_path: Path) -> None:
     path = tmp_path / "flight.avi"
-    writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"MJPG"), 50.0, (900, 720))
+    writer = cv2.VideoWriter(str(path), cv2.VideoWriter.fourcc(*"MJPG"), 50.0, (900, 720))
     for n in range(6):
         writer.write(_numbered(n))
     writer.release()
@@ -176,11 +176,15 @@ async def test_pipeline_detects_steps_and_snapshots() -> None:
         second = await vision.snapshot_jpeg()
     assert step.detected and not again.detected
     assert step.estimate_geo is not None
-    assert math.hypot(*step.estimate_ned_m[:2]) < 0.1
+    assert math.hypot(*known(step.estimate_ned_m)[:2]) < 0.1
     assert first is second  # throttled: one snapshot per interval
-    jpeg, w, h = first
+    jpeg, w, h = known(first)
     assert (w, h) == (640, 512)
-    assert cv2.imdecode(np.frombuffer(jpeg, np.uint8), cv2.IMREAD_COLOR).shape == (512, 640, 3)
+    assert known(cv2.imdecode(np.frombuffer(jpeg, np.uint8), cv2.IMREAD_COLOR)).shape == (
+        512,
+        640,
+        3,
+    )
 
 
 def test_annotation_draws_the_detection() -> None:

@@ -33,8 +33,13 @@ def verifier() -> PadVerifier:
 
 
 def _pad_view(
-    renderer: CameraRenderer, world: World, h: float, dn: float, de: float, rpy=(0, 0, 0)
-):  # noqa: ANN001, ANN202
+    renderer: CameraRenderer,
+    world: World,
+    h: float,
+    dn: float,
+    de: float,
+    rpy: tuple[float, float, float] = (0, 0, 0),
+) -> tuple[np.ndarray, np.ndarray]:
     m = world.marker("destination")
     pos = np.array([m.north_m + dn, m.east_m + de, marker_down(world) - h])
     R = rotation_from_rpy(*(math.radians(a) for a in rpy))  # noqa: N806
@@ -93,7 +98,10 @@ def test_training_labels_boxes_by_their_overlap_with_the_pads() -> None:
 
 @pytest.mark.parametrize("view", [(3.0, 0.2, -0.3), (8.0, 3.0, -2.0), (14.0, -5.0, 6.0)])
 def test_it_says_pad_on_a_pad_and_corrects_a_loose_box(
-    verifier: PadVerifier, renderer: CameraRenderer, world: World, view: tuple[float, ...]
+    verifier: PadVerifier,
+    renderer: CameraRenderer,
+    world: World,
+    view: tuple[float, float, float],
 ) -> None:
     image, box = _pad_view(renderer, world, *view)
     w, h = box[2] - box[0], box[3] - box[1]

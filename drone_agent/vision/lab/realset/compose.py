@@ -156,7 +156,7 @@ def composite(photo: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, 
         pad = pad + (rng.uniform(0.3, 0.8) * spot)[..., None]
     if rng.random() < 0.3:  # a shadow edge across the sheet (a chair, a person, the drone)
         a, b = rng.uniform(0, s, 2)
-        mask = np.zeros((s, s), np.float32)
+        mask: np.ndarray = np.zeros((s, s), np.float32)
         cv2.fillPoly(mask, [np.array([[0, a], [s, b], [s, s], [0, s]], np.int32)], 1.0)
         mask = cv2.GaussianBlur(mask, (0, 0), s * 0.02)
         pad = pad * (1.0 - rng.uniform(0.3, 0.6) * mask)[..., None]
@@ -173,11 +173,11 @@ def composite(photo: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, 
     out = photo.astype(np.float32) * (1 - alpha) + lit * alpha
     if rng.random() < 0.25:  # the phone moved: motion blur over the whole frame
         k = int(rng.integers(3, 10))
-        kernel = np.zeros((k, k), np.float32)
-        kernel[k // 2, :] = 1.0 / k
+        line = np.zeros((k, k), np.float32)
+        line[k // 2, :] = 1.0 / k
         rot = cv2.getRotationMatrix2D((k / 2 - 0.5, k / 2 - 0.5), rng.uniform(0, 180), 1.0)
-        kernel = cv2.warpAffine(kernel, rot, (k, k))
-        out = cv2.filter2D(out, -1, kernel / max(float(kernel.sum()), 1e-6))
+        kernel = cv2.warpAffine(line, rot, (k, k))
+        out = cv2.filter2D(out, -1, np.asarray(kernel / max(float(kernel.sum()), 1e-6), np.float32))
     image = np.clip(out, 0, 255).astype(np.uint8)
     box = np.concatenate([corners.min(axis=0), corners.max(axis=0)])
     return image, box

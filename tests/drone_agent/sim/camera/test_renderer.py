@@ -14,6 +14,7 @@ from drone_agent.sim.camera.designs import MarkerDesign, marker_texture, texture
 from drone_agent.sim.camera.scene import BuildingSurface, Decal
 from drone_agent.sim.world import World
 from drone_agent.vision.fisheye import CameraCalibration, rotation_from_rpy
+from tests.support.narrow import known
 
 from .conftest import above
 
@@ -77,7 +78,7 @@ def test_marker_projection_bbox_contains_corners_and_flags_unseen(
     proj = clean_renderer.project_marker(
         "destination", above(world, "destination", 10.0, 1.0, 1.0), R
     )
-    x0, y0, x1, y1 = proj.bbox_px
+    x0, y0, x1, y1 = known(proj.bbox_px)
     assert np.all(
         (proj.corners_px >= [x0 - 1e-6, y0 - 1e-6]) & (proj.corners_px <= [x1 + 1e-6, y1 + 1e-6])
     )
@@ -221,7 +222,7 @@ def test_ground_decal_is_drawn_on_a_sloped_view(calibration: CameraCalibration) 
     pos, R = np.array([0.0, 0.0, -5.0]), rotation_from_rpy(0.1, -0.1, 0.0)  # noqa: N806
     proj = r.project_marker("pad", pos, R)
     img = r.render(pos, R)
-    c = np.round(proj.center_px).astype(int)
+    c = np.round(known(proj.center_px)).astype(int)
     assert proj.visible
     assert img[c[1], c[0]].mean() < 120  # the inverse design: a dark H on a light disc
     assert scene.marker_names == ("pad",)
@@ -243,6 +244,6 @@ def test_paint_of_the_surfaces_own_colour_leaves_no_edge(
     scene = Scene(ground_levels=(_solid(grey, (128, 128)),), ground_texel_m=0.05, decals=(decal,))
     r = CameraRenderer(calibration, scene, effects=CameraEffects.none())
     pos = np.array([0.0, 0.0, -height_m])
-    x0, y0, x1, y1 = np.round(r.project_marker("pad", pos, np.eye(3)).bbox_px).astype(int)
+    x0, y0, x1, y1 = np.round(known(r.project_marker("pad", pos, np.eye(3)).bbox_px)).astype(int)
     around_pad = r.render(pos, np.eye(3))[y0 - 3 : y1 + 4, x0 - 3 : x1 + 4]
     assert np.abs(around_pad.astype(int) - 150).max() <= 2

@@ -61,7 +61,7 @@ async def test_single_frame_endpoint_and_errors() -> None:
             r = await client.get(base + "/frame.jpg")
             assert r.status_code == 200 and r.headers["content-type"] == "image/jpeg"
             img = cv2.imdecode(np.frombuffer(r.content, np.uint8), cv2.IMREAD_COLOR)
-            assert img.shape == (720, 900, 3)
+            assert img is not None and img.shape == (720, 900, 3)
             assert (await client.get(base + "/other")).status_code == 404
             r = await client.post(base + "/frame.jpg")
             assert r.status_code == 405 and "GET" in r.headers["allow"]

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Sequence
 from pathlib import Path
 
 import cv2
@@ -17,8 +18,8 @@ from drone_agent.vision.lab import evaluate as ev
 
 def _frame(
     boxes: list[tuple[float, float, float, float]],
-    ignore: list[tuple[float, float, float, float]] = (),
-) -> ev.LabelledFrame:  # type: ignore[assignment]
+    ignore: Sequence[tuple[float, float, float, float]] = (),
+) -> ev.LabelledFrame:
     b = np.array(boxes, float).reshape(-1, 4)
     return ev.LabelledFrame(
         np.zeros((10, 10, 3), np.uint8),
@@ -145,4 +146,5 @@ def test_view_bands_split_the_pads_by_their_angle_off_the_optical_axis() -> None
         "30-50 deg": (2, 0.5),
         "50-180 deg": (1, 1.0),
     }
-    assert ev.evaluate(Replay(), iter([]), 0, 0.9)["view_bands"] == {}  # no lens, no split
+    no_lens = ev.evaluate(Replay(), iter([]), 0, 0.9)  # type: ignore[arg-type]
+    assert no_lens["view_bands"] == {}  # no lens, no split

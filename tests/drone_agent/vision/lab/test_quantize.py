@@ -91,7 +91,9 @@ def test_quantizing_calibrates_on_training_frames_and_keeps_the_scores(
     float_copy.with_suffix(".json").write_text(FLOAT_VERIFIER_PATH.with_suffix(".json").read_text())
     meta = quantize_verifier(float_copy, frames=40)
     out = tmp_path / "v_int8.onnx"
-    assert out.exists() and meta["quantized"]["calibration_frames"] == 40
+    quantized = meta["quantized"]
+    assert isinstance(quantized, dict)
+    assert out.exists() and quantized["calibration_frames"] == 40
     assert json.loads(out.with_suffix(".json").read_text())["crop_size"] == meta["crop_size"]
     assert not list(tmp_path.glob("*prepared*"))  # the intermediate model is cleaned up
     median, same, _ = _agree(PadVerifier(float_copy), PadVerifier(out), held_out)

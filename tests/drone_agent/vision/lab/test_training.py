@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 from drone_agent.vision.detectors import make_detector
+from drone_agent.vision.detectors.ssd import SsdDetector
 from drone_agent.vision.fisheye import CameraCalibration
 from drone_agent.vision.lab.dataset import SceneSampler
 from tests.support.services import service_missing
@@ -86,7 +87,7 @@ def test_a_continued_run_draws_hard_frames_and_records_how_its_model_was_made(
     assert second.read_bytes() != first.read_bytes()  # it trained on from the first
     # The runtime loads it, with the anchors it was trained on.
     detector = make_detector("ssd", model_path=str(second), verifier_path=None)
-    assert detector.spec.scales[0] == 0.03
+    assert isinstance(detector, SsdDetector) and detector.spec.scales[0] == 0.03
 
 
 def test_the_verifier_recipe_exports_a_second_stage_the_detector_takes(tmp_path: Path) -> None:
@@ -161,6 +162,7 @@ def test_a_continued_run_trains_with_its_norms_folded_and_saves_them_back() -> N
     model = SSDLite(width=0.5, spec=AnchorSpec.for_input(160))
     for m in model.modules():  # norms as an exported model leaves them: any scale and shift
         if isinstance(m, torch.nn.BatchNorm2d):
+            assert m.running_mean is not None and m.running_var is not None
             with torch.no_grad():
                 m.weight.uniform_(0.5, 1.5)
                 m.bias.uniform_(-0.2, 0.2)
