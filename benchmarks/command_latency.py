@@ -30,7 +30,7 @@ from pymavlink import mavutil
 
 from drone_agent.sim.autopilot.modes import NavState
 from skydrop_contracts.geo import GeoPoint, LocalProjection
-from tests.support.system import Gcs, System, default_route
+from tests.support.system import GcsProcess, System, default_route
 
 TARGET_P95_MS = 300.0
 POLL_S = 0.02
@@ -82,14 +82,14 @@ def long_route() -> list[GeoPoint]:
     return [home, GeoPoint(lat=lat, lon=lon, alt_amsl=home.alt_amsl + 30.0), marker]
 
 
-async def wait_state(gcs: Gcs, delivery_id: int, state: str) -> None:
-    await gcs.wait_agent_state(delivery_id, state, 30.0)
+async def wait_state(gcs: GcsProcess, delivery_id: int, state: str) -> None:
+    await gcs.api.wait_agent_state(delivery_id, state, 30.0)
 
 
-async def wait_answered(gcs: Gcs, delivery_id: int, command_pk: int) -> None:
+async def wait_answered(gcs: GcsProcess, delivery_id: int, command_pk: int) -> None:
     """Until the agent has answered a command: resume ends when the autopilot reports mission
     mode again (its 1 Hz heartbeat), and a hold sent before that would queue behind it."""
-    await gcs.wait_delivery(
+    await gcs.api.wait_delivery(
         delivery_id,
         lambda d: any(c["id"] == command_pk and c["status"] != "pending" for c in d["commands"]),
         "the resume's result",
@@ -103,27 +103,27 @@ async def run(rounds: int) -> dict[str, object]:
             print("starting GCS, simulator and agent …", flush=True)
             gcs = await system.start_gcs()
             sim = await system.start_sim("sim")
-            vehicle = await gcs.add_vehicle("bench-1")
+            vehicle = await gcs.api.add_vehicle("bench-1")
             await system.start_agent(vehicle, sim, gcs.agent_link_url)
-            await gcs.wait_vehicle_online(vehicle.id)
+            await gcs.api.wait_vehicle_online(vehicle.id)
             assert sim.gcs_port is not None
             watcher = ModeWatcher(sim.gcs_port)
             watcher.start()
-            delivery = await gcs.plan_delivery(vehicle.id, long_route(), use_vision=False)
-            await gcs.start(delivery["id"])
+            delivery = await gcs.api.plan_delivery(vehicle.id, long_route(), use_vision=False)
+            await gcs.api.start_delivery(delivery["id"])
             await wait_state(gcs, delivery["id"], "enroute")
             print(f"{'round':>5} {'hold → LOITER reported (ms)':>28}", flush=True)
             latencies: list[float] = []
             try:
                 for i in range(1, rounds + 1):
                     t0 = time.perf_counter()
-                    await gcs.command(delivery["id"], "hold")
+                    await gcs.api.command(delivery["id"], "hold")
                     seen = await watcher.wait_mode(NavState.AUTO_LOITER.custom_mode, t0)
                     latencies.append((seen - t0) * 1000.0)
                     print(f"{i:>5} {latencies[-1]:>28.1f}", flush=True)
                     await wait_state(gcs, delivery["id"], "hold")
                     t1 = time.perf_counter()
-                    resume = await gcs.command(delivery["id"], "resume")
+                    resume = await gcs.api.command(delivery["id"], "resume")
                     await watcher.wait_mode(NavState.AUTO_MISSION.custom_mode, t1)
                     await wait_answered(gcs, delivery["id"], resume["id"])
             finally:

@@ -30,8 +30,8 @@ from drone_agent.sim.world import DEFAULT_WORLD_PATH, World
 from tests.support.services import chromium_path
 from tests.support.system import Vehicle
 from tests.ui.browser import CHROMIUM_ARGS
-from tests.ui.gcs_process import GcsProcess, running_gcs
 from tests.ui.pages import click_map_at, hold_press, log_in
+from tests.ui.sync_gcs import SyncGcs, running_gcs
 
 REPO = Path(__file__).resolve().parents[1]
 OUT = REPO / "docs" / "images"
@@ -79,7 +79,7 @@ def wait_for(what: str, check: Callable[[], bool], timeout_s: float) -> None:
 class Tour:
     """The README's tour, photographed."""
 
-    def __init__(self, gcs: GcsProcess, browser: Browser, out: Path) -> None:
+    def __init__(self, gcs: SyncGcs, browser: Browser, out: Path) -> None:
         self.gcs = gcs
         self.browser = browser
         self.out = out
@@ -112,7 +112,11 @@ class Tour:
             ("Min-jun Kim", "Hand-over facility, roof pad 2", 2.4),
             ("Seo-yeon Choi", "Tower B, roof pad 7", 0.8),
         ):
-            self.gcs.parcel(recipient_name=name, recipient_address=address, weight_kg=kg)
+            self.gcs.run(
+                self.gcs.api.create_parcel(
+                    recipient_name=name, recipient_address=address, weight_kg=kg
+                )
+            )
         page = log_in(self.page(), "operator")
         page.get_by_role("link", name="Parcels").click()
         expect(page.get_by_role("table", name="Parcels").locator("tbody tr")).not_to_have_count(0)
@@ -121,7 +125,9 @@ class Tour:
 
     def new_delivery(self, vehicle_id: int, home: dict[str, float]) -> None:
         marker = World.load(DEFAULT_WORLD_PATH).marker_geo("destination")
-        parcel = self.gcs.parcel(recipient_name="Do-yun Lee")
+        parcel = self.gcs.run(
+            self.gcs.api.create_parcel(recipient_name="Do-yun Lee", weight_kg=1.2)
+        )
         page = log_in(self.page(), "operator")
         page.goto(f"/#/deliveries/new?parcel={parcel['id']}")
         page.get_by_label("Vehicle", exact=True).select_option(str(vehicle_id))
@@ -139,8 +145,7 @@ class Tour:
     # ------------------------------------------------------------- a delivery, flown
 
     def fly(self, vehicle: Vehicle) -> None:
-        g = self.gcs.system_gcs
-        delivery = self.gcs.run(g.plan_delivery(vehicle.id))
+        delivery = self.gcs.run(self.gcs.api.plan_delivery(vehicle.id))
         delivery_id = delivery["id"]
         operator = log_in(self.page(), "operator")
         operator.goto(f"/#/deliveries/{delivery_id}")
@@ -210,17 +215,17 @@ def run(out: Path, quick: bool, speed: float) -> int:
         browser = p.chromium.launch(executable_path=chromium, args=CHROMIUM_ARGS)
         try:
             tour = Tour(gcs, browser, out)
-            g, system = gcs.system_gcs, gcs.system
-            vehicle = gcs.run(g.add_vehicle("hexa-1"))
+            api, system = gcs.api, gcs.system
+            vehicle = gcs.run(api.add_vehicle("hexa-1"))
             home = vehicle.home.model_dump()
             if not quick:
                 sim = gcs.run(system.start_sim("sim"))
-                gcs.run(system.start_agent(vehicle, sim, g.agent_link_url, name="agent"))
+                gcs.run(system.start_agent(vehicle, sim, gcs.process.agent_link_url, name="agent"))
             tour.login_screen()
             tour.parcels()
             tour.new_delivery(vehicle.id, home)
             if not quick:
-                gcs.run(g.wait_vehicle_online(vehicle.id))
+                gcs.run(api.wait_vehicle_online(vehicle.id))
                 try:
                     tour.fly(vehicle)
                 except Exception:

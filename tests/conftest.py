@@ -14,9 +14,11 @@ Databases
 The GCS
     ``gcs_settings``        Settings for ``database_url`` with fast password hashing,
                             a data dir in tmp_path and no web UI.
-    ``gcs``                 a started GCS (``tests.support.gcs.Gcs``): ``gcs.admin``,
-                            ``gcs.operator``, ``gcs.viewer`` (logged-in httpx clients),
-                            ``gcs.anon``, helpers ``vehicle()``, ``parcel()``, ``delivery()``.
+    ``gcs``                 a started GCS (``tests.support.gcs.Gcs``, a ``GcsClient``):
+                            ``gcs.admin``, ``gcs.operator``, ``gcs.viewer`` (logged-in httpx
+                            clients), ``gcs.anon``, helpers ``create_vehicle()``,
+                            ``create_parcel()``, ``create_delivery()`` and the rest of
+                            ``tests/support/gcs_client.py``.
     ``make_gcs``            ``await make_gcs(**setting_overrides)``: another started GCS on
                             the same database with changed settings.
 """

@@ -25,8 +25,9 @@ from playwright.sync_api import sync_playwright
 
 from benchmarks.ui_bench.fleet import Craft, Fleet
 from skydrop_contracts.geo import LocalProjection
+from tests.support.gcs_client import HOME
 from tests.ui.browser import CHROMIUM_ARGS, chromium_executable
-from tests.ui.gcs_process import HOME, PASSWORDS, running_gcs
+from tests.ui.sync_gcs import PASSWORDS, running_gcs
 
 LATENCY_TARGET_MS = 50.0
 FRAME_TARGET_MS = 16.0
@@ -75,7 +76,7 @@ def main(argv: list[str] | None = None) -> int:
                 (i // side - side / 2) * 120.0, (i % side - side / 2) * 120.0
             )
             home = {"lat": lat, "lon": lon, "alt_amsl": HOME["alt_amsl"]}
-            _, token = gcs.vehicle(f"bench-{i + 1:03d}", home)
+            _, token = gcs.run(gcs.api.create_vehicle(f"bench-{i + 1:03d}", home))
             crafts.append(Craft(token, lat, lon, HOME["alt_amsl"], 40.0 + (i % 5) * 5, i * 0.7))
         print(f"  registered {len(crafts)} vehicles on {gcs.url}", flush=True)
         assert admin.get("/api/vehicles").json()["total"] == args.vehicles

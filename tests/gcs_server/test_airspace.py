@@ -6,7 +6,8 @@ from datetime import UTC, datetime, timedelta
 from typing import Any
 
 from gcs_server.models import Parcel
-from tests.support.gcs import DESTINATION, HOME, Gcs, expect, sample_points
+from tests.support.gcs import Gcs
+from tests.support.gcs_client import DESTINATION, HOME, expect, sample_points
 
 WAYPOINT = sample_points()[1]  # 30 m up, between the pad and the roof
 
@@ -34,8 +35,8 @@ def handover_building() -> dict[str, Any]:
 
 async def test_a_delivery_across_an_active_zone_is_422_naming_zone_and_leg(gcs: Gcs) -> None:
     zone = expect(await gcs.operator.post("/api/zones", json=circle(WAYPOINT, 15.0)), 201)
-    parcel = await gcs.parcel()
-    vehicle, _ = await gcs.vehicle()
+    parcel = await gcs.create_parcel()
+    vehicle, _ = await gcs.create_vehicle()
     body = {"parcel_id": parcel["id"], "vehicle_id": vehicle["id"], "points": sample_points()}
     answer = expect(await gcs.operator.post("/api/deliveries", json=body), 422)
     assert answer["detail"].startswith(
@@ -63,7 +64,7 @@ async def test_zones_count_only_while_active_and_the_roof_pad_is_landable(gcs: G
         active_until=(tomorrow + timedelta(hours=2)).isoformat(),
     )
     expect(await gcs.operator.post("/api/zones", json=later), 201)
-    await gcs.delivery()
+    await gcs.create_delivery()
     low = [HOME, {**WAYPOINT, "alt_amsl": 75.0}, DESTINATION]  # through the wall
     answer = expect(await gcs.viewer.post("/api/routes/check", json={"points": low}), 422)
     assert "comes too close to obstacle 'handover'" in answer["detail"]
@@ -71,7 +72,7 @@ async def test_zones_count_only_while_active_and_the_roof_pad_is_landable(gcs: G
 
 
 async def test_a_zone_added_after_planning_stops_the_start(gcs: Gcs, dispatcher: Any) -> None:
-    delivery = await gcs.delivery()
+    delivery = await gcs.create_delivery()
     expect(await gcs.operator.post("/api/zones", json=circle(DESTINATION, 20.0)), 201)
     answer = expect(await gcs.operator.post(f"/api/deliveries/{delivery['id']}/start"), 422)
     assert "crosses keep-out zone 'helipad'" in answer["detail"]
@@ -84,7 +85,7 @@ async def test_a_zone_added_after_planning_stops_the_start(gcs: Gcs, dispatcher:
 async def test_a_planned_route_goes_around_the_zone_and_is_accepted(gcs: Gcs) -> None:
     expect(await gcs.operator.post("/api/zones", json=circle(WAYPOINT, 15.0)), 201)
     expect(await gcs.operator.post("/api/zones", json=handover_building()), 201)
-    vehicle, _ = await gcs.vehicle()
+    vehicle, _ = await gcs.create_vehicle()
     body = {"start": HOME, "destination": DESTINATION, "cruise_alt_amsl_m": 100.0}
     planned = expect(
         await gcs.viewer.post("/api/routes/plan", json={**body, "vehicle_id": vehicle["id"]}), 200
@@ -96,7 +97,7 @@ async def test_a_planned_route_goes_around_the_zone_and_is_accepted(gcs: Gcs) ->
         await gcs.viewer.post("/api/routes/check", json={"points": [HOME, DESTINATION]}), 422
     )
     assert planned["length_m"] > 0 and direct["leg"] == 1
-    await gcs.delivery(points=points, vehicle_id=vehicle["id"])
+    await gcs.create_delivery(points=points, vehicle_id=vehicle["id"])
 
 
 async def test_planning_says_why_no_route_exists(gcs: Gcs) -> None:

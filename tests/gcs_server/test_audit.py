@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
-from tests.support.gcs import Gcs, expect
+from tests.support.gcs import Gcs
+from tests.support.gcs_client import expect
 
 
 async def test_writes_are_audited_with_their_actor(gcs: Gcs) -> None:
-    vehicle, _ = await gcs.vehicle()
-    delivery = await gcs.delivery(vehicle_id=vehicle["id"])
+    vehicle, _ = await gcs.create_vehicle()
+    delivery = await gcs.create_delivery(vehicle_id=vehicle["id"])
     expect(
         await gcs.operator.patch(
             f"/api/parcels/{delivery['parcel_id']}", json={"description": "fragile"}

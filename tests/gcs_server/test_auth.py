@@ -9,7 +9,8 @@ from sqlalchemy import func, select
 
 from gcs_server.models import AuditEntry, AuthSession
 from skydrop_contracts.enums import Role
-from tests.support.gcs import PASSWORD, Gcs, expect
+from tests.support.gcs import Gcs
+from tests.support.gcs_client import PASSWORD, expect
 
 
 async def test_login_answers_a_bearer_token_and_an_httponly_strict_cookie(gcs: Gcs) -> None:

@@ -8,7 +8,8 @@ from sqlalchemy import update
 
 from gcs_server.models import CommandRecord, Delivery
 from skydrop_contracts.enums import AgentState, CommandStatus, DeliveryStatus
-from tests.support.gcs import Gcs, RecordingDispatcher, expect
+from tests.support.gcs import Gcs, RecordingDispatcher
+from tests.support.gcs_client import expect
 
 
 async def _set(gcs: Gcs, delivery_id: int, **values: object) -> None:
@@ -20,7 +21,7 @@ async def _set(gcs: Gcs, delivery_id: int, **values: object) -> None:
 async def test_start_records_a_pending_command_and_hands_it_to_the_dispatcher(
     gcs: Gcs, dispatcher: RecordingDispatcher
 ) -> None:
-    delivery = await gcs.delivery()
+    delivery = await gcs.create_delivery()
     body = expect(await gcs.operator.post(f"/api/deliveries/{delivery['id']}/start"), 202)
     assert body["delivery"]["status"] == "starting" and body["delivery"]["started_at"]
     command = body["command"]
@@ -46,10 +47,10 @@ async def test_start_records_a_pending_command_and_hands_it_to_the_dispatcher(
 
 
 async def test_a_vehicle_flies_one_delivery_at_a_time(gcs: Gcs) -> None:
-    vehicle, _ = await gcs.vehicle()
+    vehicle, _ = await gcs.create_vehicle()
     first, second = (
-        await gcs.delivery(vehicle_id=vehicle["id"]),
-        await gcs.delivery(vehicle_id=vehicle["id"]),
+        await gcs.create_delivery(vehicle_id=vehicle["id"]),
+        await gcs.create_delivery(vehicle_id=vehicle["id"]),
     )
     expect(await gcs.operator.post(f"/api/deliveries/{first['id']}/start"), 202)
     busy = await gcs.operator.post(f"/api/deliveries/{second['id']}/start")
@@ -63,7 +64,7 @@ async def test_a_vehicle_flies_one_delivery_at_a_time(gcs: Gcs) -> None:
 
 
 async def test_start_rechecks_the_route_against_the_vehicles_current_limits(gcs: Gcs) -> None:
-    delivery = await gcs.delivery()
+    delivery = await gcs.create_delivery()
     expect(
         await gcs.admin.patch(
             f"/api/vehicles/{delivery['vehicle_id']}", json={"limits": {"flight_time_s": 60}}
@@ -81,7 +82,7 @@ async def test_start_rechecks_the_route_against_the_vehicles_current_limits(gcs:
 async def test_command_rules_follow_the_delivery_state(
     gcs: Gcs, dispatcher: RecordingDispatcher
 ) -> None:
-    delivery = await gcs.delivery()
+    delivery = await gcs.create_delivery()
     url = f"/api/deliveries/{delivery['id']}/commands"
     planned = await gcs.operator.post(url, json={"action": "hold"})
     assert expect(planned, 409)["detail"] == (
@@ -129,7 +130,7 @@ async def test_command_rules_follow_the_delivery_state(
 
 
 async def test_bad_commands_are_422_and_viewers_403(gcs: Gcs) -> None:
-    delivery = await gcs.delivery()
+    delivery = await gcs.create_delivery()
     url = f"/api/deliveries/{delivery['id']}/commands"
     assert (
         await gcs.operator.post(url, json={"action": "start"})
@@ -149,7 +150,7 @@ class _BrokenDispatcher:
 
 async def test_a_failing_dispatcher_leaves_the_command_recorded_and_pending(gcs: Gcs) -> None:
     gcs.runtime.dispatcher = _BrokenDispatcher()
-    delivery = await gcs.delivery()
+    delivery = await gcs.create_delivery()
     body = expect(await gcs.operator.post(f"/api/deliveries/{delivery['id']}/start"), 202)
     assert body["command"]["status"] == "pending"
     detail = expect(await gcs.viewer.get(f"/api/deliveries/{delivery['id']}"), 200)
@@ -157,7 +158,7 @@ async def test_a_failing_dispatcher_leaves_the_command_recorded_and_pending(gcs:
 
 
 async def test_cancel_only_before_start(gcs: Gcs) -> None:
-    delivery = await gcs.delivery()
+    delivery = await gcs.create_delivery()
     expect(await gcs.operator.post(f"/api/deliveries/{delivery['id']}/start"), 202)
     refused = await gcs.operator.post(f"/api/deliveries/{delivery['id']}/cancel")
     assert (

@@ -10,7 +10,8 @@ from gcs_server.airspace.deconfliction import Flight, Margins, first_meeting
 from gcs_server.dispatch.planner import route
 from gcs_server.flightplan.validation import FlightEnvelope, leg_times_s
 from skydrop_contracts.geo import GeoPoint, LocalProjection
-from tests.support.gcs import HOME, Gcs, expect
+from tests.support.gcs import Gcs
+from tests.support.gcs_client import HOME, expect
 
 _FRAME = LocalProjection(HOME["lat"], HOME["lon"])
 _ENVELOPE = FlightEnvelope(1260.0, 10.0, 2.5, 1.5, 20.0, 60.0)
@@ -69,9 +70,9 @@ async def test_a_crossing_start_is_a_409_naming_the_other_delivery_and_when_aske
     north = _route((0, 0), (500, 0))
     across = _route((250, -250), (250, 250))
     far = _route((0, 3000), (500, 3000))
-    first = await gcs.delivery(points=_points(north))
-    crossing = await gcs.delivery(points=_points(across))
-    elsewhere = await gcs.delivery(points=_points(far))
+    first = await gcs.create_delivery(points=_points(north))
+    crossing = await gcs.create_delivery(points=_points(across))
+    elsewhere = await gcs.create_delivery(points=_points(far))
     expect(await gcs.operator.post(f"/api/deliveries/{first['id']}/start"), 202)
 
     refused = expect(await gcs.operator.post(f"/api/deliveries/{crossing['id']}/start"), 409)

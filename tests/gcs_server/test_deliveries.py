@@ -11,7 +11,8 @@ from sqlalchemy import func, select
 from gcs_server.models import Delivery, DeliveryEvent, DeliveryPoint, TrackPoint
 from skydrop_contracts.enums import AgentState, EventKind
 from skydrop_contracts.geo import GeoPoint, LocalProjection, Ned
-from tests.support.gcs import HOME, Gcs, expect, sample_points
+from tests.support.gcs import Gcs
+from tests.support.gcs_client import HOME, expect, sample_points
 
 
 def far_point(north_m: float, up_m: float = 30.0) -> dict[str, float]:
@@ -29,9 +30,9 @@ async def _rows(gcs: Gcs) -> tuple[int, int]:
 async def test_a_planned_delivery_keeps_its_points_in_order_and_assigns_the_parcel(
     gcs: Gcs,
 ) -> None:
-    vehicle, _ = await gcs.vehicle()
-    parcel = await gcs.parcel()
-    delivery = await gcs.delivery(parcel_id=parcel["id"], vehicle_id=vehicle["id"])
+    vehicle, _ = await gcs.create_vehicle()
+    parcel = await gcs.create_parcel()
+    delivery = await gcs.create_delivery(parcel_id=parcel["id"], vehicle_id=vehicle["id"])
     assert delivery["status"] == "planned" and delivery["points"] == sample_points()
     assert (delivery["parcel_id"], delivery["vehicle_id"], delivery["tracking_code"]) == (
         parcel["id"],
@@ -45,9 +46,9 @@ async def test_a_planned_delivery_keeps_its_points_in_order_and_assigns_the_parc
 
 
 async def test_refusals_say_why_and_store_nothing(gcs: Gcs) -> None:
-    vehicle, _ = await gcs.vehicle(limits={"max_payload_kg": 2.0})
-    parcel = await gcs.parcel(weight_kg=3.0)
-    light = await gcs.parcel(weight_kg=1.0)
+    vehicle, _ = await gcs.create_vehicle(limits={"max_payload_kg": 2.0})
+    parcel = await gcs.create_parcel(weight_kg=3.0)
+    light = await gcs.create_parcel(weight_kg=1.0)
     points = sample_points()
     cases: list[tuple[dict[str, Any], int, str]] = [
         ({"parcel_id": 999999, "vehicle_id": vehicle["id"], "points": points}, 422, "parcel 999999 does not exist"),
@@ -73,7 +74,7 @@ async def test_refusals_say_why_and_store_nothing(gcs: Gcs) -> None:
 
 
 async def test_a_parcel_goes_on_one_delivery_at_a_time(gcs: Gcs) -> None:
-    first = await gcs.delivery()
+    first = await gcs.create_delivery()
     again = await gcs.operator.post(
         "/api/deliveries",
         json={
@@ -90,13 +91,13 @@ async def test_a_parcel_goes_on_one_delivery_at_a_time(gcs: Gcs) -> None:
         expect(await gcs.viewer.get(f"/api/parcels/{first['parcel_id']}"), 200)["status"]
         == "registered"
     )
-    await gcs.delivery(parcel_id=first["parcel_id"], vehicle_id=first["vehicle_id"])
+    await gcs.create_delivery(parcel_id=first["parcel_id"], vehicle_id=first["vehicle_id"])
 
 
 async def test_disabled_vehicles_take_no_deliveries(gcs: Gcs) -> None:
-    vehicle, _ = await gcs.vehicle()
+    vehicle, _ = await gcs.create_vehicle()
     expect(await gcs.admin.patch(f"/api/vehicles/{vehicle['id']}", json={"disabled": True}), 200)
-    parcel = await gcs.parcel()
+    parcel = await gcs.create_parcel()
     refused = await gcs.operator.post(
         "/api/deliveries",
         json={"parcel_id": parcel["id"], "vehicle_id": vehicle["id"], "points": sample_points()},
@@ -105,10 +106,10 @@ async def test_disabled_vehicles_take_no_deliveries(gcs: Gcs) -> None:
 
 
 async def test_listing_filters_by_status_vehicle_and_date_with_pages(gcs: Gcs) -> None:
-    one, _ = await gcs.vehicle()
-    two, _ = await gcs.vehicle()
-    made = [await gcs.delivery(vehicle_id=one["id"]) for _ in range(3)] + [
-        await gcs.delivery(vehicle_id=two["id"])
+    one, _ = await gcs.create_vehicle()
+    two, _ = await gcs.create_vehicle()
+    made = [await gcs.create_delivery(vehicle_id=one["id"]) for _ in range(3)] + [
+        await gcs.create_delivery(vehicle_id=two["id"])
     ]
     expect(await gcs.operator.post(f"/api/deliveries/{made[0]['id']}/cancel"), 200)
     everything = expect(await gcs.viewer.get("/api/deliveries"), 200)
@@ -142,7 +143,7 @@ async def test_listing_filters_by_status_vehicle_and_date_with_pages(gcs: Gcs) -
 
 
 async def test_detail_holds_events_commands_and_track_in_time_order(gcs: Gcs) -> None:
-    delivery = await gcs.delivery()
+    delivery = await gcs.create_delivery()
     expect(await gcs.operator.post(f"/api/deliveries/{delivery['id']}/start"), 202)
     t0 = datetime.now(UTC)
     async with gcs.runtime.sessions() as session:

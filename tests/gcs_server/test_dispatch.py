@@ -9,7 +9,8 @@ import pytest
 
 from gcs_server.config import Settings
 from tests.conftest import settings_for
-from tests.support.gcs import HOME, Gcs, expect
+from tests.support.gcs import Gcs
+from tests.support.gcs_client import HOME, expect
 
 
 @pytest.fixture
@@ -32,7 +33,7 @@ async def _pad(gcs: Gcs, name: str, north_m: float, **fields: Any) -> dict[str, 
 
 
 async def _vehicle_at(gcs: Gcs, north_m: float, **limits: float) -> dict[str, Any]:
-    vehicle, _ = await gcs.vehicle(home=_north_of_home(north_m), limits=limits)
+    vehicle, _ = await gcs.create_vehicle(home=_north_of_home(north_m), limits=limits)
     return vehicle
 
 
@@ -48,12 +49,12 @@ async def test_each_parcel_goes_to_the_nearest_able_vehicle_and_the_rest_are_exp
     south = await _vehicle_at(gcs, 0)
     north = await _vehicle_at(gcs, 300)
     lifter = await _vehicle_at(gcs, -200, max_payload_kg=8)
-    light = await gcs.parcel(destination_pad_id=near["id"], weight_kg=1)
-    urgent = await gcs.parcel(destination_pad_id=near["id"], weight_kg=2, priority=5)
-    heavy = await gcs.parcel(destination_pad_id=near["id"], weight_kg=7)
-    too_heavy = await gcs.parcel(destination_pad_id=near["id"], weight_kg=9.5)
-    unreachable = await gcs.parcel(destination_pad_id=far["id"], weight_kg=1)
-    await gcs.parcel(weight_kg=1)  # no pad: planned by hand, not queued
+    light = await gcs.create_parcel(destination_pad_id=near["id"], weight_kg=1)
+    urgent = await gcs.create_parcel(destination_pad_id=near["id"], weight_kg=2, priority=5)
+    heavy = await gcs.create_parcel(destination_pad_id=near["id"], weight_kg=7)
+    too_heavy = await gcs.create_parcel(destination_pad_id=near["id"], weight_kg=9.5)
+    unreachable = await gcs.create_parcel(destination_pad_id=far["id"], weight_kg=1)
+    await gcs.create_parcel(weight_kg=1)  # no pad: planned by hand, not queued
 
     queue = expect(await gcs.viewer.get("/api/dispatch/queue"), 200)
     assert [q["parcel"]["id"] for q in queue] == [
@@ -101,7 +102,7 @@ async def test_apply_is_all_or_nothing_when_a_vehicle_goes_into_maintenance_mean
 ) -> None:
     pad = await _pad(gcs, "Library", 500)
     first, second = await _vehicle_at(gcs, 0), await _vehicle_at(gcs, 100)
-    parcels = [await gcs.parcel(destination_pad_id=pad["id"]) for _ in range(2)]
+    parcels = [await gcs.create_parcel(destination_pad_id=pad["id"]) for _ in range(2)]
     plan = await _plan(gcs)
     assert {a["vehicle_id"] for a in plan["assignments"]} == {first["id"], second["id"]}
     expect(
@@ -138,7 +139,7 @@ async def test_bad_dispatch_requests_are_clear_refusals(gcs: Gcs) -> None:
         "weight_kg": 1, "recipient_name": "A", "recipient_phone": "+82 10 1", "recipient_address": "x",
         "destination_pad_id": 999,
     }), 422)  # fmt: skip
-    parcel = await gcs.parcel(destination_pad_id=pad["id"])
+    parcel = await gcs.create_parcel(destination_pad_id=pad["id"])
     # No vehicle at all.
     assert (await _plan(gcs))["unplaced"] == [
         {"parcel_id": parcel["id"], "tracking_code": parcel["tracking_code"],

@@ -10,7 +10,8 @@ from gcs_server.services import fleet
 from gcs_server.services.agent_events import record_event
 from skydrop_contracts.enums import AgentState, EventKind
 from skydrop_contracts.link import Event
-from tests.support.gcs import Gcs, expect
+from tests.support.gcs import Gcs
+from tests.support.gcs_client import expect
 
 
 async def _audited_statuses(gcs: Gcs, vehicle_id: int) -> list[tuple[str, list[str]]]:
@@ -29,7 +30,7 @@ async def _audited_statuses(gcs: Gcs, vehicle_id: int) -> list[tuple[str, list[s
 
 
 async def test_maintenance_needs_an_admin_and_a_reason_and_stops_every_start(gcs: Gcs) -> None:
-    delivery = await gcs.delivery()
+    delivery = await gcs.create_delivery()
     vehicle_id = delivery["vehicle_id"]
     url = f"/api/vehicles/{vehicle_id}/ops-status"
     expect(await gcs.operator.put(url, json={"status": "maintenance", "reason": "prop"}), 403)
@@ -68,7 +69,7 @@ async def test_maintenance_needs_an_admin_and_a_reason_and_stops_every_start(gcs
 async def test_a_landing_starts_the_turnaround_which_ends_by_time_or_a_charged_battery(
     gcs: Gcs,
 ) -> None:
-    delivery = await gcs.delivery()
+    delivery = await gcs.create_delivery()
     vehicle_id = delivery["vehicle_id"]
     expect(await gcs.operator.post(f"/api/deliveries/{delivery['id']}/start"), 202)
     async with gcs.runtime.sessions() as session:

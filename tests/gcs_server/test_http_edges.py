@@ -8,7 +8,8 @@ from collections.abc import AsyncIterator, Awaitable, Callable
 from sqlalchemy import func, select
 
 from gcs_server.models import Delivery
-from tests.support.gcs import Gcs, expect, sample_points
+from tests.support.gcs import Gcs
+from tests.support.gcs_client import expect, sample_points
 
 
 async def test_oversized_bodies_are_413_whether_declared_or_streamed(
@@ -75,8 +76,8 @@ async def test_openapi_and_docs_are_served(gcs: Gcs) -> None:
 
 
 async def test_two_deliveries_racing_for_one_parcel_store_one(gcs: Gcs) -> None:
-    parcel = await gcs.parcel()
-    vehicles = [(await gcs.vehicle())[0] for _ in range(4)]
+    parcel = await gcs.create_parcel()
+    vehicles = [(await gcs.create_vehicle())[0] for _ in range(4)]
     bodies = [
         {"parcel_id": parcel["id"], "vehicle_id": v["id"], "points": sample_points()}
         for v in vehicles

@@ -8,7 +8,8 @@ import pytest
 from sqlalchemy import func, select
 
 from gcs_server.models import Parcel
-from tests.support.gcs import Gcs, expect
+from tests.support.gcs import Gcs
+from tests.support.gcs_client import expect
 
 VALID = {
     "weight_kg": 2.0,
@@ -24,7 +25,7 @@ async def _count(gcs: Gcs) -> int:
 
 
 async def test_a_registered_parcel_gets_a_tracking_code(gcs: Gcs) -> None:
-    parcel = await gcs.parcel(
+    parcel = await gcs.create_parcel(
         description="medicine", sender_name="Clinic", length_m=0.3, width_m=0.2, height_m=0.1
     )
     assert parcel["status"] == "registered" and parcel["tracking_code"].startswith("SD-")
@@ -69,7 +70,7 @@ async def test_weight_over_the_payload_and_nan_are_refused(gcs: Gcs) -> None:
 
 async def test_listing_filters_and_pages(gcs: Gcs) -> None:
     created = [
-        await gcs.parcel(recipient_name=f"Recipient {i}", recipient_address=f"Street {i}%")
+        await gcs.create_parcel(recipient_name=f"Recipient {i}", recipient_address=f"Street {i}%")
         for i in range(5)
     ]
     expect(await gcs.operator.post(f"/api/parcels/{created[0]['id']}/cancel"), 200)
@@ -117,7 +118,7 @@ async def test_listing_filters_and_pages(gcs: Gcs) -> None:
 
 
 async def test_update_changes_only_given_fields(gcs: Gcs) -> None:
-    parcel = await gcs.parcel()
+    parcel = await gcs.create_parcel()
     updated = expect(
         await gcs.operator.patch(
             f"/api/parcels/{parcel['id']}", json={"weight_kg": 3.0, "length_m": None}
@@ -138,7 +139,7 @@ async def test_update_changes_only_given_fields(gcs: Gcs) -> None:
 
 
 async def test_cancel_rules(gcs: Gcs) -> None:
-    planned = await gcs.delivery()
+    planned = await gcs.create_delivery()
     parcel_id = planned["parcel_id"]
     assert expect(await gcs.viewer.get(f"/api/parcels/{parcel_id}"), 200)["status"] == "assigned"
     cancelled = expect(await gcs.operator.post(f"/api/parcels/{parcel_id}/cancel"), 200)
@@ -147,7 +148,7 @@ async def test_cancel_rules(gcs: Gcs) -> None:
     assert (delivery["status"], delivery["result"]) == ("cancelled", "cancelled with its parcel")
     again = await gcs.operator.post(f"/api/parcels/{parcel_id}/cancel")
     assert expect(again, 409)["detail"].endswith("is cancelled and cannot be cancelled")
-    started = await gcs.delivery()
+    started = await gcs.create_delivery()
     expect(await gcs.operator.post(f"/api/deliveries/{started['id']}/start"), 202)
     in_use = await gcs.operator.post(f"/api/parcels/{started['parcel_id']}/cancel")
     assert "on a delivery under way" in expect(in_use, 409)["detail"]

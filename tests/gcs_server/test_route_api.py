@@ -9,13 +9,14 @@ from datetime import UTC, datetime, timedelta
 from pathlib import Path
 
 from gcs_server.models import TrackPoint
-from tests.support.gcs import HOME, Gcs, expect, sample_points
+from tests.support.gcs import Gcs
+from tests.support.gcs_client import HOME, expect, sample_points
 
 QGC_PLAN = json.loads((Path(__file__).parent / "data" / "qgc_delivery.plan").read_text())
 
 
 async def test_a_qgroundcontrol_plan_imports_and_a_delivery_exports_back(gcs: Gcs) -> None:
-    vehicle, _ = await gcs.vehicle()
+    vehicle, _ = await gcs.create_vehicle()
     imported = expect(
         await gcs.viewer.post(
             "/api/routes/import/plan", params={"vehicle_id": vehicle["id"]}, json=QGC_PLAN
@@ -24,7 +25,7 @@ async def test_a_qgroundcontrol_plan_imports_and_a_delivery_exports_back(gcs: Gc
     )
     assert [p["alt_amsl"] for p in imported["points"]] == [72.0, 102.0, 95.0, 84.0]
     assert imported["round_trip_time_s"] < imported["usable_flight_time_s"] == 1008
-    delivery = await gcs.delivery(points=imported["points"], vehicle_id=vehicle["id"])
+    delivery = await gcs.create_delivery(points=imported["points"], vehicle_id=vehicle["id"])
     exported = await gcs.viewer.get(f"/api/deliveries/{delivery['id']}/route.plan")
     assert f'filename="delivery-{delivery["id"]}.plan"' in exported.headers["content-disposition"]
     again = expect(await gcs.viewer.post("/api/routes/import/plan", json=exported.json()), 200)
@@ -71,7 +72,7 @@ async def test_import_errors_are_422_with_the_reason(gcs: Gcs) -> None:
 
 
 async def test_export_and_check_of_unsaved_points(gcs: Gcs) -> None:
-    vehicle, _ = await gcs.vehicle(limits={"flight_time_s": 120})
+    vehicle, _ = await gcs.create_vehicle(limits={"flight_time_s": 120})
     checked = expect(
         await gcs.viewer.post("/api/routes/check", json={"points": sample_points()}), 200
     )
@@ -89,7 +90,7 @@ async def test_export_and_check_of_unsaved_points(gcs: Gcs) -> None:
 
 
 async def test_track_exports_as_csv_and_geojson(gcs: Gcs) -> None:
-    delivery = await gcs.delivery()
+    delivery = await gcs.create_delivery()
     t0 = datetime(2026, 5, 1, 9, 0, tzinfo=UTC)
     async with gcs.runtime.sessions() as session:
         for i in range(3):
@@ -117,7 +118,7 @@ async def test_track_exports_as_csv_and_geojson(gcs: Gcs) -> None:
         0
     ] == [HOME["lon"], HOME["lat"], 72.0]
     assert len(feature["properties"]["coordTimes"]) == 3
-    empty = await gcs.delivery()
+    empty = await gcs.create_delivery()
     assert (
         expect(await gcs.viewer.get(f"/api/deliveries/{empty['id']}/track.geojson"), 200)[
             "features"

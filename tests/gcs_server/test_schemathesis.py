@@ -28,7 +28,8 @@ from gcs_server.config import Settings
 from gcs_server.main import create_app
 from skydrop_contracts.enums import Role
 from tests.conftest import new_database, settings_for
-from tests.support.gcs import PASSWORD, start_gcs
+from tests.support.gcs import start_gcs
+from tests.support.gcs_client import PASSWORD
 from tests.support.services import IN_CI, free_port, postgres_url, tcp_reachable
 
 #: Ending our own session would only make the rest of the run unauthenticated.

@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 
 from gcs_server.tiles import MBTiles, TileSourceError
-from tests.support.gcs import Gcs, expect
+from tests.support.gcs import Gcs
+from tests.support.gcs_client import expect
 
 
 def png(value: int) -> bytes:

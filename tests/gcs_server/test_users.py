@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 from skydrop_contracts.enums import Role
-from tests.support.gcs import PASSWORD, Gcs, expect
+from tests.support.gcs import Gcs
+from tests.support.gcs_client import PASSWORD, expect
 
 
 async def test_admin_creates_lists_updates_and_disables_users(gcs: Gcs) -> None:

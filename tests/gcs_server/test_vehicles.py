@@ -9,11 +9,12 @@ from sqlalchemy import select
 
 from gcs_server.models import Vehicle
 from gcs_server.services.vehicles import authenticate_vehicle_token
-from tests.support.gcs import HOME, Gcs, expect
+from tests.support.gcs import Gcs
+from tests.support.gcs_client import HOME, expect
 
 
 async def test_register_returns_the_token_once_and_stores_only_its_hash(gcs: Gcs) -> None:
-    vehicle, token = await gcs.vehicle(name="hexa-A", description="test bird")
+    vehicle, token = await gcs.create_vehicle(name="hexa-A", description="test bird")
     vehicle_id, _, secret = token.partition(".")
     assert vehicle_id == str(vehicle["id"]) and len(secret) >= 40
     assert vehicle["status"] == "offline" and vehicle["home"] == HOME
@@ -33,8 +34,8 @@ async def test_register_returns_the_token_once_and_stores_only_its_hash(gcs: Gcs
 
 
 async def test_agent_tokens_authenticate_only_their_enabled_vehicle(gcs: Gcs) -> None:
-    vehicle, token = await gcs.vehicle()
-    other, other_token = await gcs.vehicle()
+    vehicle, token = await gcs.create_vehicle()
+    other, other_token = await gcs.create_vehicle()
     async with gcs.runtime.sessions() as session:
         found = await authenticate_vehicle_token(session, token)
         assert found is not None and found.id == vehicle["id"]
@@ -57,7 +58,7 @@ async def test_agent_tokens_authenticate_only_their_enabled_vehicle(gcs: Gcs) ->
 
 
 async def test_rotating_the_token_revokes_the_old_one(gcs: Gcs) -> None:
-    vehicle, old = await gcs.vehicle()
+    vehicle, old = await gcs.create_vehicle()
     new = expect(await gcs.admin.post(f"/api/vehicles/{vehicle['id']}/token"), 200)["token"]
     async with gcs.runtime.sessions() as session:
         assert await authenticate_vehicle_token(session, old) is None
@@ -65,7 +66,7 @@ async def test_rotating_the_token_revokes_the_old_one(gcs: Gcs) -> None:
 
 
 async def test_limits_names_and_roles(gcs: Gcs) -> None:
-    vehicle, _ = await gcs.vehicle(
+    vehicle, _ = await gcs.create_vehicle(
         name="Quad-1", limits={"flight_time_s": 900, "cruise_speed_m_s": 8}
     )
     assert (vehicle["flight_time_s"], vehicle["cruise_speed_m_s"], vehicle["climb_speed_m_s"]) == (

@@ -6,7 +6,8 @@ import json
 from pathlib import Path
 from typing import Any
 
-from tests.support.gcs import Gcs, expect
+from tests.support.gcs import Gcs
+from tests.support.gcs_client import expect
 
 QGC_PLAN = json.loads((Path(__file__).parent / "data" / "qgc_delivery.plan").read_text())
 

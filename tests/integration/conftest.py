@@ -25,7 +25,7 @@ import httpx
 import pytest
 
 from skydrop_contracts.geo import GeoPoint, LocalProjection
-from tests.support.system import Agent, Autopilot, Gcs, System, Vehicle, default_route
+from tests.support.system import Agent, Autopilot, GcsProcess, System, Vehicle, default_route
 from tests.support.tcp_proxy import TcpProxy
 
 SPEED = float(os.environ.get("SKYDROP_E2E_SPEED", "5"))
@@ -67,13 +67,13 @@ async def system(tmp_path: Path) -> AsyncIterator[System]:
 
 
 @pytest.fixture
-async def gcs(system: System) -> Gcs:
+async def gcs(system: System) -> GcsProcess:
     return await system.start_gcs()
 
 
 async def launch(
     system: System,
-    gcs: Gcs,
+    gcs: GcsProcess,
     name: str,
     *,
     proxy: TcpProxy | None = None,
@@ -102,13 +102,13 @@ async def launch(
             args += ["--home", f"{home.lat},{home.lon}"]
         autopilot = await system.start_sim(name, extra=args)
         route = default_route()
-    vehicle = await gcs.add_vehicle(name, home)
+    vehicle = await gcs.api.add_vehicle(name, home)
     link_url = (
         gcs.agent_link_url if proxy is None else f"ws://127.0.0.1:{proxy.port}/api/agent/link"
     )
     # mypy cannot tell that the string settings never fill start_agent's state_dir (a Path).
     agent = await system.start_agent(vehicle, autopilot, link_url, **agent_settings)  # type: ignore[arg-type]
-    await gcs.wait_vehicle_online(vehicle.id)
+    await gcs.api.wait_vehicle_online(vehicle.id)
     return Drone(vehicle, autopilot, agent, route)
 
 

@@ -9,7 +9,7 @@ from typing import Any
 
 from pymavlink import mavutil
 
-from tests.support.system import Gcs, System
+from tests.support.system import GcsProcess, System
 
 from .conftest import (
     FLIGHT_TIMEOUT_S,
@@ -47,39 +47,39 @@ async def on_the_ground(drone: Drone, within_s: float = 10.0) -> dict[str, Any]:
     return t
 
 
-async def enroute(gcs: Gcs, drone: Drone) -> tuple[dict[str, Any], list[float]]:
+async def enroute(gcs: GcsProcess, drone: Drone) -> tuple[dict[str, Any], list[float]]:
     """A delivery started and a little way along its first leg; and where it took off.
 
     Where it took off is its home: an external autopilot's local frame keeps the origin it booted
     at while its home moves to wherever it last armed (tests run one after another on it).
     """
     home = (await truth(drone.autopilot))["position_ned_m"]
-    delivery = await gcs.plan_delivery(drone.vehicle.id, drone.route)
-    await gcs.start(delivery["id"])
-    await gcs.wait_agent_state(delivery["id"], "enroute", 60, drone.processes)
+    delivery = await gcs.api.plan_delivery(drone.vehicle.id, drone.route)
+    await gcs.api.start_delivery(delivery["id"])
+    await gcs.api.wait_agent_state(delivery["id"], "enroute", 60, drone.processes)
     assert await moved(drone, home, ALONG_M, 60), "it never left home"
     return delivery, home
 
 
-async def test_hold_resume_return_home_and_land_now(system: System, gcs: Gcs) -> None:
+async def test_hold_resume_return_home_and_land_now(system: System, gcs: GcsProcess) -> None:
     """Also against an external autopilot (``SKYDROP_E2E_AUTOPILOT``), seen through its telemetry."""
     drone = await launch(system, gcs, "drone-1", external_ok=True)
     delivery, home = await enroute(gcs, drone)
     did = delivery["id"]
 
-    hold = await gcs.command(did, "hold")
+    hold = await gcs.api.command(did, "hold")
     assert hold["status"] == "pending"
-    await gcs.wait_agent_state(did, "hold", 20, drone.processes)
+    await gcs.api.wait_agent_state(did, "hold", 20, drone.processes)
     drift = await settled_drift_m(drone, 10.0)
     assert drift < 2.0, f"drifted {drift:.2f} m while holding"
 
-    await gcs.command(did, "resume")
-    await gcs.wait_agent_state(did, "enroute", 20, drone.processes)
+    await gcs.api.command(did, "resume")
+    await gcs.api.wait_agent_state(did, "enroute", 20, drone.processes)
     moving_from = (await truth(drone.autopilot))["position_ned_m"]
     assert await moved(drone, moving_from, 1.0, 10.0), "not flying again"
 
-    await gcs.command(did, "return_home")
-    done = await gcs.wait_delivery(
+    await gcs.api.command(did, "return_home")
+    done = await gcs.api.wait_delivery(
         did,
         lambda d: d["status"] == "returned",
         "the recalled delivery home",
@@ -95,8 +95,8 @@ async def test_hold_resume_return_home_and_land_now(system: System, gcs: Gcs) ->
     # From the pad again: land now lands where it is and ends the delivery.
     second, home = await enroute(gcs, drone)
     where = (await truth(drone.autopilot))["position_ned_m"]
-    await gcs.command(second["id"], "land")
-    ended = await gcs.wait_delivery(
+    await gcs.api.command(second["id"], "land")
+    ended = await gcs.api.wait_delivery(
         second["id"],
         lambda d: d["status"] == "aborted",
         "the landing",
@@ -153,20 +153,20 @@ async def landed_by_rtl(drone: Drone) -> dict[str, Any]:
 
 
 async def test_mode_change_from_a_second_mavlink_client_makes_the_agent_yield(
-    system: System, gcs: Gcs
+    system: System, gcs: GcsProcess
 ) -> None:
     """Also against an external autopilot, whose GCS link the observer holds."""
     drone = await launch(system, gcs, "drone-1", external_ok=True)
     async with pilot_link(drone) as pilot:
         delivery, home = await enroute(gcs, drone)
         send_rtl(pilot)
-        held = await gcs.wait_agent_state(delivery["id"], "hold", 20, drone.processes)
+        held = await gcs.api.wait_agent_state(delivery["id"], "hold", 20, drone.processes)
         [change] = [e for e in held["events"] if e["kind"] == "external_mode_change"]
         assert change["body"]["flight_mode"] == "RETURN_TO_LAUNCH"
         # The agent does not fight it: the autopilot stays in its return until it has landed at home.
         t = await landed_by_rtl(drone)
         assert horizontal(t["position_ned_m"], home) < 3.0
-        ended = await gcs.wait_delivery(
+        ended = await gcs.api.wait_delivery(
             delivery["id"],
             lambda d: d["status"] == "aborted",
             "the delivery to end",
@@ -176,16 +176,18 @@ async def test_mode_change_from_a_second_mavlink_client_makes_the_agent_yield(
         assert ended["parcel"]["status"] != "delivered"
 
 
-async def test_home_stays_the_base_for_back_to_back_deliveries(system: System, gcs: Gcs) -> None:
+async def test_home_stays_the_base_for_back_to_back_deliveries(
+    system: System, gcs: GcsProcess
+) -> None:
     """PX4 makes home where it arms, the roof on the way back: the agent sets dp_1 back. So the
     next delivery starts from dp_1 without an autopilot reboot, and on its return leg a return
     the autopilot makes by itself (here a second client's, as a datalink or battery failsafe
     would switch to it) lands at dp_1, not on the roof."""
     drone = await launch(system, gcs, "drone-1", external_ok=True)
     home = (await truth(drone.autopilot))["position_ned_m"]
-    first = await gcs.plan_delivery(drone.vehicle.id, drone.route)
-    await gcs.start(first["id"])
-    done = await gcs.wait_delivery(
+    first = await gcs.api.plan_delivery(drone.vehicle.id, drone.route)
+    await gcs.api.start_delivery(first["id"])
+    done = await gcs.api.wait_delivery(
         first["id"],
         lambda d: d["status"] in ("completed", "returned", "aborted", "failed"),
         "the first delivery to end",
@@ -197,14 +199,14 @@ async def test_home_stays_the_base_for_back_to_back_deliveries(system: System, g
     assert horizontal(at_base["position_ned_m"], home) < 3.0, at_base
 
     async with pilot_link(drone) as pilot:
-        second = await gcs.plan_delivery(drone.vehicle.id, drone.route)
-        await gcs.start(second["id"])
-        await gcs.wait_agent_state(second["id"], "returning", FLIGHT_TIMEOUT_S, drone.processes)
+        second = await gcs.api.plan_delivery(drone.vehicle.id, drone.route)
+        await gcs.api.start_delivery(second["id"])
+        await gcs.api.wait_agent_state(second["id"], "returning", FLIGHT_TIMEOUT_S, drone.processes)
         roof = (await truth(drone.autopilot))["position_ned_m"]
         assert await moved(drone, roof, ALONG_M, 60), "it never left the roof"
         checks = [
             e["body"]
-            for e in (await gcs.delivery(second["id"]))["events"]
+            for e in (await gcs.api.get_delivery(second["id"]))["events"]
             if e["kind"] == "preflight"
         ]
         assert checks and all(c["go"] for c in checks), checks

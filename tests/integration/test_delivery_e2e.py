@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 
 from skydrop_contracts.geo import GeoPoint, LocalProjection
-from tests.support.system import Gcs, System, wait_until
+from tests.support.system import GcsProcess, System, wait_until
 
 from .conftest import (
     EXTERNAL,
@@ -50,14 +50,14 @@ def distance_to_route_m(point: GeoPoint, route: list[GeoPoint]) -> float:
     return best
 
 
-async def test_full_delivery_through_the_rest_api(system: System, gcs: Gcs) -> None:
+async def test_full_delivery_through_the_rest_api(system: System, gcs: GcsProcess) -> None:
     drone = await launch(system, gcs, "drone-1", external_ok=True)
     route = drone.route
-    delivery = await gcs.plan_delivery(drone.vehicle.id, route)
-    started = await gcs.start(delivery["id"])
+    delivery = await gcs.api.plan_delivery(drone.vehicle.id, route)
+    started = await gcs.api.start_delivery(delivery["id"])
     assert started["command"]["status"] == "pending"
 
-    done = await gcs.wait_delivery(
+    done = await gcs.api.wait_delivery(
         delivery["id"],
         lambda d: d["status"] in ("completed", "returned", "aborted", "failed"),
         "the delivery to end",
@@ -106,14 +106,14 @@ async def test_full_delivery_through_the_rest_api(system: System, gcs: Gcs) -> N
     assert decision["go"], decision  # within the default 0.5 m of the marker estimate
     [confirmed] = [e["body"] for e in done["events"] if e["kind"] == "delivery_confirmed"]
     assert confirmed["snapshot_id"], confirmed  # the camera's picture confirms the drop
-    picture = await gcs.api.get(f"/api/deliveries/{done['id']}/snapshot.jpg")
+    picture = await gcs.api.admin.get(f"/api/deliveries/{done['id']}/snapshot.jpg")
     assert picture.status_code == 200 and picture.content[:2] == b"\xff\xd8"
     assert picture.headers["X-Snapshot-Reason"] == "delivery_confirmation"
     # On request, too (the UI's camera button): a fresh picture of the pad it stands on.
-    await gcs.call("POST", f"/api/vehicles/{drone.vehicle.id}/snapshot")
+    await gcs.api.call("POST", f"/api/vehicles/{drone.vehicle.id}/snapshot")
 
     async def requested() -> bool:
-        r = await gcs.api.get(f"/api/vehicles/{drone.vehicle.id}/snapshot.jpg")
+        r = await gcs.api.admin.get(f"/api/vehicles/{drone.vehicle.id}/snapshot.jpg")
         return r.status_code == 200 and r.headers["X-Snapshot-Reason"] == "requested"
 
     await wait_until("a requested snapshot", requested, 30.0, [gcs.process, *drone.processes])

@@ -16,7 +16,7 @@ from pathlib import Path
 
 from drone_agent.sim.world import DEFAULT_WORLD_PATH
 from skydrop_contracts.geo import GeoPoint, LocalProjection
-from tests.support.system import Gcs, System, default_route
+from tests.support.system import GcsProcess, System, default_route
 
 from .conftest import FLIGHT_TIMEOUT_S, kinds, states, story
 
@@ -42,7 +42,7 @@ def world_with_mast(path: Path, mast: GeoPoint) -> Path:
 
 
 async def test_an_unmapped_mast_on_the_route_stops_the_vehicle_short(
-    system: System, gcs: Gcs
+    system: System, gcs: GcsProcess
 ) -> None:
     route = default_route()
     mast = mast_on_route(route)
@@ -52,14 +52,14 @@ async def test_an_unmapped_mast_on_the_route_stops_the_vehicle_short(
         world=world_with_mast(system.root / "mast_world.toml", mast),
         extra=["--truth-log", str(log_path)],
     )
-    vehicle = await gcs.add_vehicle("drone-mast")
+    vehicle = await gcs.api.add_vehicle("drone-mast")
     agent = await system.start_agent(vehicle, autopilot, gcs.agent_link_url)
-    await gcs.wait_vehicle_online(vehicle.id)
+    await gcs.api.wait_vehicle_online(vehicle.id)
     processes = [p for p in (autopilot.process, agent.process) if p is not None]
 
-    delivery = await gcs.plan_delivery(vehicle.id, route)  # the GCS sees no obstacle: accepted
-    await gcs.start(delivery["id"])
-    held = await gcs.wait_delivery(
+    delivery = await gcs.api.plan_delivery(vehicle.id, route)  # the GCS sees no obstacle: accepted
+    await gcs.api.start_delivery(delivery["id"])
+    held = await gcs.api.wait_delivery(
         delivery["id"],
         lambda d: "obstacle_detected" in kinds(d) and d.get("agent_state") == "hold",
         "the vehicle to hold short of the mast",
@@ -78,11 +78,11 @@ async def test_an_unmapped_mast_on_the_route_stops_the_vehicle_short(
 
     # Holding: it waits for the operator, it does not creep on towards the mast.
     await asyncio.sleep(3.0)
-    still = await gcs.delivery(delivery["id"])
+    still = await gcs.api.get_delivery(delivery["id"])
     assert still["agent_state"] == "hold", story(still)
 
-    await gcs.command(delivery["id"], "return_home")
-    done = await gcs.wait_delivery(
+    await gcs.api.command(delivery["id"], "return_home")
+    done = await gcs.api.wait_delivery(
         delivery["id"],
         lambda d: d["status"] in ("completed", "returned", "aborted", "failed"),
         "the delivery to end",

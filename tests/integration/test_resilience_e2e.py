@@ -11,7 +11,7 @@ import math
 from typing import Any
 
 from skydrop_contracts.geo import GeoPoint, LocalProjection
-from tests.support.system import Gcs, System, default_route
+from tests.support.system import GcsProcess, System, default_route
 from tests.support.tcp_proxy import TcpProxy
 
 from .conftest import (
@@ -29,13 +29,13 @@ from .conftest import (
 ENDED = ("completed", "returned", "aborted", "failed")
 
 
-async def test_link_cut_for_20_s_mid_flight_loses_no_event(system: System, gcs: Gcs) -> None:
+async def test_link_cut_for_20_s_mid_flight_loses_no_event(system: System, gcs: GcsProcess) -> None:
     proxy = await TcpProxy.start("127.0.0.1", gcs.port)
     try:
         drone = await launch(system, gcs, "drone-1", proxy=proxy, external_ok=True)
-        delivery = await gcs.plan_delivery(drone.vehicle.id, drone.route)
-        await gcs.start(delivery["id"])
-        await gcs.wait_agent_state(delivery["id"], "enroute", 60, drone.processes)
+        delivery = await gcs.api.plan_delivery(drone.vehicle.id, drone.route)
+        await gcs.api.start_delivery(delivery["id"])
+        await gcs.api.wait_agent_state(delivery["id"], "enroute", 60, drone.processes)
         proxy.cut()
         at_cut = (await truth(drone.autopilot))["position_ned_m"]
         await asyncio.sleep(20.0)
@@ -50,7 +50,7 @@ async def test_link_cut_for_20_s_mid_flight_loses_no_event(system: System, gcs: 
             # The "restored" event is made on reconnect, after the backlog: wait for it too.
             return d["status"] in ENDED and sum(e["kind"] == "gcs_link" for e in d["events"]) >= 2
 
-        done = await gcs.wait_delivery(
+        done = await gcs.api.wait_delivery(
             delivery["id"],
             ended_and_resynced,
             "the delivery to end and the link to resync",
@@ -66,13 +66,13 @@ async def test_link_cut_for_20_s_mid_flight_loses_no_event(system: System, gcs: 
     assert links[1]["down_s"] >= 19.0
 
 
-async def test_gcs_restart_mid_delivery_loses_nothing(system: System, gcs: Gcs) -> None:
+async def test_gcs_restart_mid_delivery_loses_nothing(system: System, gcs: GcsProcess) -> None:
     drone = await launch(system, gcs, "drone-1", external_ok=True)
-    delivery = await gcs.plan_delivery(drone.vehicle.id, drone.route)
-    await gcs.start(delivery["id"])
-    await gcs.wait_agent_state(delivery["id"], "enroute", 60, drone.processes)
+    delivery = await gcs.api.plan_delivery(drone.vehicle.id, drone.route)
+    await gcs.api.start_delivery(delivery["id"])
+    await gcs.api.wait_agent_state(delivery["id"], "enroute", 60, drone.processes)
     await gcs.restart(downtime_s=3.0)
-    done = await gcs.wait_delivery(
+    done = await gcs.api.wait_delivery(
         delivery["id"],
         lambda d: d["status"] in ENDED,
         "the delivery to end",
@@ -83,20 +83,20 @@ async def test_gcs_restart_mid_delivery_loses_nothing(system: System, gcs: Gcs) 
     assert_events_once_and_complete(done)
 
 
-async def test_agent_restart_mid_flight_holds_and_reports(system: System, gcs: Gcs) -> None:
+async def test_agent_restart_mid_flight_holds_and_reports(system: System, gcs: GcsProcess) -> None:
     drone = await launch(system, gcs, "drone-1", external_ok=True)
-    delivery = await gcs.plan_delivery(drone.vehicle.id, drone.route)
-    await gcs.start(delivery["id"])
-    await gcs.wait_agent_state(delivery["id"], "enroute", 60, drone.processes)
+    delivery = await gcs.api.plan_delivery(drone.vehicle.id, drone.route)
+    await gcs.api.start_delivery(delivery["id"])
+    await gcs.api.wait_agent_state(delivery["id"], "enroute", 60, drone.processes)
     await system.restart_agent(drone.agent, crash=True)
-    held = await gcs.wait_agent_state(delivery["id"], "hold", 60, drone.processes)
+    held = await gcs.api.wait_agent_state(delivery["id"], "hold", 60, drone.processes)
     warning = [e for e in held["events"] if e["kind"] == "warning" and "restarted" in e["message"]]
     assert warning, [e["message"] for e in held["events"]][-5:]
     await nav_state_reached(drone, "AUTO_LOITER")
     drift = await settled_drift_m(drone, 5.0)
     assert drift < 2.0, f"drifted {drift:.2f} m while holding after the restart"
-    await gcs.command(delivery["id"], "resume")
-    done = await gcs.wait_delivery(
+    await gcs.api.command(delivery["id"], "resume")
+    done = await gcs.api.wait_delivery(
         delivery["id"],
         lambda d: d["status"] in ENDED,
         "the delivery to end",
@@ -110,7 +110,9 @@ async def test_agent_restart_mid_flight_holds_and_reports(system: System, gcs: G
 B_HOME_NE_M = (-10.0, -80.0)
 
 
-async def test_two_vehicles_deliver_at_once_without_cross_talk(system: System, gcs: Gcs) -> None:
+async def test_two_vehicles_deliver_at_once_without_cross_talk(
+    system: System, gcs: GcsProcess
+) -> None:
     route_a = default_route()
     home_a = route_a[0]
     proj = LocalProjection.at(home_a)
@@ -126,14 +128,14 @@ async def test_two_vehicles_deliver_at_once_without_cross_talk(system: System, g
     a, b = await asyncio.gather(
         launch(system, gcs, "drone-a"), launch(system, gcs, "drone-b", home=home_b)
     )
-    da = await gcs.plan_delivery(a.vehicle.id, route_a)
-    db = await gcs.plan_delivery(b.vehicle.id, route_b)
-    await gcs.start(da["id"])
-    await gcs.start(db["id"])
-    await gcs.wait_agent_state(db["id"], "enroute", 60, b.processes)
-    await gcs.command(db["id"], "hold")
-    await gcs.wait_agent_state(db["id"], "hold", 20, b.processes)
-    flying_a = await gcs.wait_delivery(
+    da = await gcs.api.plan_delivery(a.vehicle.id, route_a)
+    db = await gcs.api.plan_delivery(b.vehicle.id, route_b)
+    await gcs.api.start_delivery(da["id"])
+    await gcs.api.start_delivery(db["id"])
+    await gcs.api.wait_agent_state(db["id"], "enroute", 60, b.processes)
+    await gcs.api.command(db["id"], "hold")
+    await gcs.api.wait_agent_state(db["id"], "hold", 20, b.processes)
+    flying_a = await gcs.api.wait_delivery(
         da["id"],
         lambda d: (
             d["agent_state"]
@@ -144,12 +146,12 @@ async def test_two_vehicles_deliver_at_once_without_cross_talk(system: System, g
         a.processes,
     )
     assert "hold" not in states(flying_a)  # B's hold never reached A
-    await gcs.command(db["id"], "resume")
+    await gcs.api.command(db["id"], "resume")
     done_a, done_b = await asyncio.gather(
-        gcs.wait_delivery(
+        gcs.api.wait_delivery(
             da["id"], lambda d: d["status"] in ENDED, "A to end", FLIGHT_TIMEOUT_S, a.processes
         ),
-        gcs.wait_delivery(
+        gcs.api.wait_delivery(
             db["id"], lambda d: d["status"] in ENDED, "B to end", FLIGHT_TIMEOUT_S, b.processes
         ),
     )

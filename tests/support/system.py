@@ -6,13 +6,13 @@ not stop). Ports are free loopback ports; nothing touches a fixed port::
 
     async with System(tmp_path) as system:          # database="postgres" for PostgreSQL
         gcs = await system.start_gcs()              # uvicorn, migrated DB, an admin logged in
-        api = gcs.api                               # httpx.AsyncClient with the admin's token
-        vehicle = await gcs.add_vehicle("drone-1")  # registered at the sim world's home pad
+        api = gcs.api                               # GcsClient (tests/support/gcs_client.py)
+        vehicle = await api.add_vehicle("drone-1")  # registered at the sim world's home pad
         sim = await system.start_sim()              # skydrop-sim, MAVLink on a free UDP port
-        agent = await system.start_agent(vehicle, sim)
-        await gcs.wait_vehicle_online(vehicle.id)
-        delivery = await gcs.plan_delivery(vehicle.id)   # parcel + route ending on the roof marker
-        await gcs.start(delivery["id"])
+        agent = await system.start_agent(vehicle, sim, gcs.agent_link_url)
+        await api.wait_vehicle_online(vehicle.id)
+        delivery = await api.plan_delivery(vehicle.id)   # parcel + route ending on the roof marker
+        await api.start_delivery(delivery["id"])
 
 ``SKYDROP_E2E_AUTOPILOT`` (e.g. ``udpin://0.0.0.0:14540``) makes
 ``start_autopilot`` hand back that external autopilot (a PX4 SITL the user
@@ -20,8 +20,9 @@ started) instead of a simulator. The UI's Playwright tests reuse this
 harness: ``gcs.url`` is the browser's address, ``gcs.admin_password`` logs in.
 
 ``System`` composes the helpers beside it: ``processes`` (child processes and waiting on
-them), ``gcs_process`` (the GCS process and the REST calls the tests make), ``mavlink``
-(an external autopilot's own view of itself).
+them), ``gcs_process`` (the GCS process, whose ``api`` is the ``GcsClient`` of
+``gcs_client``: every REST call the tests make), ``mavlink`` (an external autopilot's own
+view of itself).
 """
 
 from __future__ import annotations
@@ -38,11 +39,10 @@ from types import TracebackType
 from typing import Any, Literal
 from uuid import uuid4
 
-import httpx
-
 from drone_agent.sim.world import DEFAULT_WORLD_PATH
 
-from .gcs_process import ADMIN, Gcs, Vehicle, default_route
+from .gcs_client import Vehicle, default_route
+from .gcs_process import ADMIN, GcsProcess
 from .mavlink import MavlinkObserver
 from .processes import Process, run_once, wait_until
 from .services import free_port, postgres_url, service_missing, tcp_reachable
@@ -83,7 +83,15 @@ class Agent:
 
 
 #: What the end-to-end tests take from here: ``System`` and what it starts and hands back.
-__all__ = ["Agent", "Autopilot", "Gcs", "System", "Vehicle", "default_route", "wait_until"]
+__all__ = [
+    "Agent",
+    "Autopilot",
+    "GcsProcess",
+    "System",
+    "Vehicle",
+    "default_route",
+    "wait_until",
+]
 
 
 class System:
@@ -97,7 +105,7 @@ class System:
         self.speed = speed
         self.processes: list[Process] = []
         self._pg_db: str | None = None
-        self._clients: list[httpx.AsyncClient] = []
+        self._gcs: list[GcsProcess] = []
         self._observers: list[MavlinkObserver] = []
 
     async def __aenter__(self) -> System:
@@ -110,8 +118,8 @@ class System:
         await self.close()
 
     async def close(self) -> None:
-        for client in self._clients:
-            await client.aclose()
+        for gcs in self._gcs:
+            await gcs.close()
         for observer in self._observers:
             observer.close()
         await asyncio.gather(*(p.stop() for p in reversed(self.processes)), return_exceptions=True)
@@ -145,7 +153,7 @@ class System:
         await asyncio.to_thread(_create_postgres_db, self._pg_db)
         return postgres_url().rsplit("/", 1)[0] + f"/{self._pg_db}"
 
-    async def start_gcs(self, **settings: str) -> Gcs:
+    async def start_gcs(self, **settings: str) -> GcsProcess:
         """Migrate a fresh database, create the admin, serve on a free port, log in."""
         db_url = await self._database_url()
         port = free_port()
@@ -170,10 +178,10 @@ class System:
         process = self._spawn(
             "gcs", [*cli, "serve", "--host", "127.0.0.1", "--port", str(port)], env
         )
-        gcs = Gcs(process=process, port=port, database_url=db_url, admin_password=password)
+        gcs = GcsProcess(process=process, port=port, database_url=db_url, admin_password=password)
+        self._gcs.append(gcs)
         await gcs.wait_ready()
         await gcs.login()
-        self._clients.append(gcs.api)
         return gcs
 
     # ----------------------------------------------------------------- autopilots

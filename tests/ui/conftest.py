@@ -13,8 +13,8 @@ import pytest
 from playwright.sync_api import Browser, Page, Playwright, expect, sync_playwright
 
 from tests.ui.browser import CHROMIUM_ARGS, chromium_executable
-from tests.ui.gcs_process import REPO, GcsProcess, running_gcs
 from tests.ui.pages import log_in
+from tests.ui.sync_gcs import REPO, SyncGcs, running_gcs
 
 ARTIFACTS = REPO / "test-artifacts" / "ui"
 # A shared 2-core machine can stall a page for seconds; waits are generous, never sleeps.
@@ -34,7 +34,7 @@ SIM_SPEED = 3.0
 
 
 @pytest.fixture(scope="package")
-def gcs() -> Iterator[GcsProcess]:
+def gcs() -> Iterator[SyncGcs]:
     with running_gcs(speed=SIM_SPEED) as server:
         yield server
 
@@ -53,7 +53,7 @@ def browser(playwright: Playwright) -> Iterator[Browser]:
 
 
 @pytest.fixture
-def new_page(browser: Browser, gcs: GcsProcess) -> Iterator[Callable[[], Page]]:
+def new_page(browser: Browser, gcs: SyncGcs) -> Iterator[Callable[[], Page]]:
     """Pages in fresh browser contexts (separate sessions); none may raise an uncaught error."""
     contexts = []
     errors: list[str] = []

@@ -7,7 +7,7 @@ import re
 
 from playwright.sync_api import Page, expect
 
-from tests.ui.gcs_process import PASSWORDS
+from tests.ui.sync_gcs import PASSWORDS
 
 
 def log_in(page: Page, role: str) -> Page:

@@ -16,9 +16,9 @@ from playwright.sync_api import Page, expect
 from drone_agent.sim.world import DEFAULT_WORLD_PATH, World
 from tests.support.system import Vehicle
 from tests.ui.conftest import ARTIFACTS
-from tests.ui.gcs_process import GcsProcess
 from tests.ui.mavlink_watch import ModeWatch
 from tests.ui.pages import click_map_at, hold_press, log_in
+from tests.ui.sync_gcs import SyncGcs
 
 pytestmark = [pytest.mark.browser, pytest.mark.e2e, pytest.mark.slow]
 
@@ -27,17 +27,17 @@ Shot = Callable[[Page, str], Path]
 
 @pytest.fixture
 def flying_system(
-    request: pytest.FixtureRequest, gcs: GcsProcess
+    request: pytest.FixtureRequest, gcs: SyncGcs
 ) -> Iterator[tuple[Vehicle, ModeWatch]]:
     """A vehicle with a simulator and an agent, online; the MAVLink mode of its autopilot.
     On a failure the processes' logs are printed (pytest shows them with the failure)."""
-    g, system = gcs.system_gcs, gcs.system
-    vehicle = gcs.run(g.add_vehicle("e2e-hexa"))
+    api, system = gcs.api, gcs.system
+    vehicle = gcs.run(api.add_vehicle("e2e-hexa"))
     sim = gcs.run(system.start_sim("e2e-sim"))
     assert sim.gcs_port is not None
     watch = ModeWatch(sim.gcs_port)
-    gcs.run(system.start_agent(vehicle, sim, g.agent_link_url, name="e2e-agent"))
-    gcs.run(g.wait_vehicle_online(vehicle.id))
+    gcs.run(system.start_agent(vehicle, sim, gcs.process.agent_link_url, name="e2e-agent"))
+    gcs.run(api.wait_vehicle_online(vehicle.id))
     yield vehicle, watch
     watch.close()
     report = getattr(request.node, "report_call", None)
@@ -50,7 +50,7 @@ def flying_system(
 def test_operator_flies_a_delivery_end_to_end(
     new_page: Callable[[], Page],
     shot: Shot,
-    gcs: GcsProcess,
+    gcs: SyncGcs,
     flying_system: tuple[Vehicle, ModeWatch],
 ) -> None:
     vehicle, watch = flying_system

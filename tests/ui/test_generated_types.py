@@ -9,7 +9,7 @@ import subprocess
 import sys
 
 from tests.support.services import service_missing
-from tests.ui.gcs_process import REPO
+from tests.ui.sync_gcs import REPO
 
 WEB = REPO / "gcs_web"
 

@@ -16,8 +16,9 @@ from playwright.sync_api import Page, expect
 
 from skydrop_contracts.enums import AgentState
 from skydrop_contracts.geo import LocalProjection
-from tests.ui.gcs_process import HOME, GcsProcess
+from tests.support.gcs_client import HOME
 from tests.ui.scripted_agent import ScriptedAgent, circling
+from tests.ui.sync_gcs import SyncGcs
 
 pytestmark = pytest.mark.browser
 
@@ -69,8 +70,8 @@ class AgentThread:
 
 
 @pytest.fixture
-def live_vehicle(gcs: GcsProcess) -> Iterator[tuple[str, AgentThread]]:
-    vehicle, token = gcs.vehicle("live-hexa")
+def live_vehicle(gcs: SyncGcs) -> Iterator[tuple[str, AgentThread]]:
+    vehicle, token = gcs.run(gcs.api.create_vehicle("live-hexa"))
     agent = AgentThread(gcs.url, token)
     yield vehicle["name"], agent
     agent.close()

@@ -11,8 +11,9 @@ from pathlib import Path
 import pytest
 from playwright.sync_api import Page, expect
 
-from tests.ui.gcs_process import HOME, MARKER, GcsProcess
+from tests.support.gcs_client import DESTINATION, HOME
 from tests.ui.pages import click_map_at
+from tests.ui.sync_gcs import SyncGcs
 
 pytestmark = pytest.mark.browser
 
@@ -31,7 +32,7 @@ def test_wrong_password_is_refused_on_the_form(page: Page, shot: Shot) -> None:
 
 
 def test_register_parcel_shows_each_error_next_to_its_field_then_lists_searches_and_cancels(
-    login: Login, shot: Shot, gcs: GcsProcess
+    login: Login, shot: Shot, gcs: SyncGcs
 ) -> None:
     page = login("operator")
     page.get_by_role("link", name="Parcels").click()
@@ -63,7 +64,7 @@ def test_register_parcel_shows_each_error_next_to_its_field_then_lists_searches_
     ]
     code = stored[0]["tracking_code"]
 
-    gcs.parcel(recipient_name="Someone Else")
+    gcs.run(gcs.api.create_parcel(recipient_name="Someone Else"))
     page.get_by_label("Search parcels").fill("Haruto")
     rows = page.get_by_role("table", name="Parcels").locator("tbody tr")
     expect(rows).to_have_count(1)
@@ -78,9 +79,9 @@ def test_register_parcel_shows_each_error_next_to_its_field_then_lists_searches_
     )
 
 
-def test_plan_a_delivery_by_clicking_the_map(login: Login, shot: Shot, gcs: GcsProcess) -> None:
-    vehicle, _ = gcs.vehicle("plan-hexa")
-    parcel = gcs.parcel(recipient_name="Min-jun Kim", weight_kg=1.0)
+def test_plan_a_delivery_by_clicking_the_map(login: Login, shot: Shot, gcs: SyncGcs) -> None:
+    vehicle, _ = gcs.run(gcs.api.create_vehicle("plan-hexa"))
+    parcel = gcs.run(gcs.api.create_parcel(recipient_name="Min-jun Kim", weight_kg=1.0))
     page = login("operator")
     page.goto(f"/#/deliveries/new?parcel={parcel['id']}")
     page.get_by_label("Vehicle", exact=True).select_option(label="plan-hexa (offline)")
@@ -89,9 +90,9 @@ def test_plan_a_delivery_by_clicking_the_map(login: Login, shot: Shot, gcs: GcsP
     page.get_by_label("Altitude for new points (m AMSL)").fill("102")
     waypoint = {"lat": 36.38350, "lon": 127.36680}
     click_map_at(page, waypoint["lat"], waypoint["lon"])
-    click_map_at(page, MARKER["lat"], MARKER["lon"])
+    click_map_at(page, DESTINATION["lat"], DESTINATION["lon"])
     expect(points).to_have_count(3)
-    page.get_by_label("Altitude of point 3 (m AMSL)").fill(str(MARKER["alt_amsl"]))
+    page.get_by_label("Altitude of point 3 (m AMSL)").fill(str(DESTINATION["alt_amsl"]))
     page.get_by_label("Altitude of point 3 (m AMSL)").press("Tab")
     estimate = page.get_by_role("region", name="Estimate")
     expect(estimate.locator("[data-estimate=distance]")).to_have_text(re.compile(r"^1[0-9]{2} m$"))
@@ -123,7 +124,10 @@ def test_plan_a_delivery_by_clicking_the_map(login: Login, shot: Shot, gcs: GcsP
         abs(pts[1]["lat"] - waypoint["lat"]) < 2e-5 and abs(pts[1]["lon"] - waypoint["lon"]) < 2e-5
     )
     assert pts[1]["alt_amsl"] == 102
-    assert abs(pts[2]["lat"] - MARKER["lat"]) < 2e-5 and pts[2]["alt_amsl"] == MARKER["alt_amsl"]
+    assert (
+        abs(pts[2]["lat"] - DESTINATION["lat"]) < 2e-5
+        and pts[2]["alt_amsl"] == DESTINATION["alt_amsl"]
+    )
 
     expect(page.get_by_label("Delivery status")).to_have_text("Planned")
     start = page.get_by_role("button", name="Start delivery")
@@ -138,15 +142,13 @@ def test_plan_a_delivery_by_clicking_the_map(login: Login, shot: Shot, gcs: GcsP
     expect(page.get_by_role("button", name="Cancel delivery")).to_be_hidden()
 
 
-def test_import_a_qgc_plan_exported_by_the_gcs(
-    login: Login, gcs: GcsProcess, tmp_path: Path
-) -> None:
-    gcs.vehicle("import-hexa")
+def test_import_a_qgc_plan_exported_by_the_gcs(login: Login, gcs: SyncGcs, tmp_path: Path) -> None:
+    gcs.run(gcs.api.create_vehicle("import-hexa"))
     route = [
         HOME,
         {"lat": 36.38330, "lon": 127.36700, "alt_amsl": 100.0},
         {"lat": 36.38360, "lon": 127.36710, "alt_amsl": 104.0},
-        MARKER,
+        DESTINATION,
     ]
     plan = gcs.client("operator").post("/api/routes/export/plan", json={"points": route})
     assert plan.status_code == 200, plan.text
@@ -186,16 +188,16 @@ def test_import_a_qgc_plan_exported_by_the_gcs(
 
 
 def test_a_viewer_sees_everything_and_can_press_nothing(
-    login: Login, shot: Shot, gcs: GcsProcess
+    login: Login, shot: Shot, gcs: SyncGcs
 ) -> None:
-    vehicle, _ = gcs.vehicle("viewer-hexa")
-    parcel = gcs.parcel()
+    vehicle, _ = gcs.run(gcs.api.create_vehicle("viewer-hexa"))
+    parcel = gcs.run(gcs.api.create_parcel())
     r = gcs.client("operator").post(
         "/api/deliveries",
         json={
             "parcel_id": parcel["id"],
             "vehicle_id": vehicle["id"],
-            "points": [HOME, {**MARKER, "alt_amsl": 84.0}],
+            "points": [HOME, {**DESTINATION, "alt_amsl": 84.0}],
         },
     )
     assert r.status_code == 201, r.text
@@ -221,12 +223,16 @@ def test_a_viewer_sees_everything_and_can_press_nothing(
     assert refused.status_code == 403
 
 
-def test_history_filters_and_opens_a_replay(login: Login, shot: Shot, gcs: GcsProcess) -> None:
-    vehicle, _ = gcs.vehicle("history-hexa")
-    parcel = gcs.parcel(recipient_name="History Person")
+def test_history_filters_and_opens_a_replay(login: Login, shot: Shot, gcs: SyncGcs) -> None:
+    vehicle, _ = gcs.run(gcs.api.create_vehicle("history-hexa"))
+    parcel = gcs.run(gcs.api.create_parcel(recipient_name="History Person"))
     r = gcs.client("operator").post(
         "/api/deliveries",
-        json={"parcel_id": parcel["id"], "vehicle_id": vehicle["id"], "points": [HOME, MARKER]},
+        json={
+            "parcel_id": parcel["id"],
+            "vehicle_id": vehicle["id"],
+            "points": [HOME, DESTINATION],
+        },
     )
     delivery_id = r.json()["id"]
     page = login("operator")

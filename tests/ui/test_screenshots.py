@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from tests.ui.browser import chromium_executable
-from tests.ui.gcs_process import REPO
+from tests.ui.sync_gcs import REPO
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 

@@ -9,8 +9,9 @@ from collections.abc import Callable, Iterator
 import pytest
 from playwright.sync_api import Page, expect
 
-from tests.ui.gcs_process import MARKER, GcsProcess
+from tests.support.gcs_client import DESTINATION
 from tests.ui.pages import click_map_at
+from tests.ui.sync_gcs import SyncGcs
 
 pytestmark = pytest.mark.browser
 
@@ -18,7 +19,7 @@ WAYPOINT = {"lat": 36.38350, "lon": 127.36680}
 
 
 @pytest.fixture
-def no_zones_left(gcs: GcsProcess) -> Iterator[None]:
+def no_zones_left(gcs: SyncGcs) -> Iterator[None]:
     yield
     admin = gcs.client("admin")
     for zone in admin.get("/api/zones", params={"limit": 500}).json()["items"]:
@@ -26,10 +27,10 @@ def no_zones_left(gcs: GcsProcess) -> Iterator[None]:
 
 
 def test_draw_a_zone_see_the_leg_through_it_in_red_and_plan_around_it(
-    login: Callable[[str], Page], gcs: GcsProcess, no_zones_left: None
+    login: Callable[[str], Page], gcs: SyncGcs, no_zones_left: None
 ) -> None:
-    gcs.vehicle("zone-hexa")
-    parcel = gcs.parcel(recipient_name="Seo-yeon Lee", weight_kg=1.0)
+    gcs.run(gcs.api.create_vehicle("zone-hexa"))
+    parcel = gcs.run(gcs.api.create_parcel(recipient_name="Seo-yeon Lee", weight_kg=1.0))
     page = login("operator")
     page.goto(f"/#/deliveries/new?parcel={parcel['id']}")
     page.get_by_label("Vehicle", exact=True).select_option(label="zone-hexa (offline)")
@@ -52,9 +53,9 @@ def test_draw_a_zone_see_the_leg_through_it_in_red_and_plan_around_it(
 
     page.get_by_label("Altitude for new points (m AMSL)").fill("102")
     click_map_at(page, WAYPOINT["lat"], WAYPOINT["lon"])
-    click_map_at(page, MARKER["lat"], MARKER["lon"])
+    click_map_at(page, DESTINATION["lat"], DESTINATION["lon"])
     expect(points).to_have_count(3)
-    page.get_by_label("Altitude of point 3 (m AMSL)").fill(str(MARKER["alt_amsl"]))
+    page.get_by_label("Altitude of point 3 (m AMSL)").fill(str(DESTINATION["alt_amsl"]))
     page.get_by_label("Altitude of point 3 (m AMSL)").press("Tab")
     expect(page.locator("path.leg-violation")).to_have_count(2)
     check = page.get_by_role("region", name="Airspace check")

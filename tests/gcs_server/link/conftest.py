@@ -22,7 +22,8 @@ from gcs_server.hub.redis import RedisHub
 from skydrop_contracts.enums import AgentState, CommandAction
 from skydrop_contracts.link import AssignDelivery, Command, CommandResult
 from tests.conftest import settings_for
-from tests.support.gcs import Gcs, expect, serve, start_gcs
+from tests.support.gcs import Gcs, serve, start_gcs
+from tests.support.gcs_client import expect
 from tests.support.services import redis_url, service_missing, tcp_reachable
 
 from .peers import FakeAgent
@@ -104,14 +105,14 @@ async def make_served(
 
 
 async def token_for(gcs: Gcs, **fields: Any) -> tuple[int, str]:
-    vehicle, token = await gcs.vehicle(**fields)
+    vehicle, token = await gcs.create_vehicle(**fields)
     return int(vehicle["id"]), token
 
 
 async def started_delivery(gcs: Gcs, base_url: str) -> tuple[FakeAgent, dict[str, Any]]:
     """A connected fake agent whose delivery was started (assignment and start received, start acked)."""
     vehicle_id, token = await token_for(gcs)
-    delivery = await gcs.delivery(vehicle_id=vehicle_id)
+    delivery = await gcs.create_delivery(vehicle_id=vehicle_id)
     agent = await FakeAgent.connect(base_url, token)
     expect(await gcs.operator.post(f"/api/deliveries/{delivery['id']}/start"), 202)
     assignment = await agent.expect(AssignDelivery)

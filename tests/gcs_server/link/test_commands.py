@@ -8,7 +8,8 @@ from typing import Any
 
 from skydrop_contracts.enums import AgentState, CommandAction
 from skydrop_contracts.link import AssignDelivery, Command, CommandResult, GcsAck, Hello
-from tests.support.gcs import Gcs, expect, sample_points
+from tests.support.gcs import Gcs
+from tests.support.gcs_client import expect, sample_points
 
 from .conftest import started_delivery, token_for
 from .peers import FakeAgent
@@ -39,7 +40,7 @@ async def eventually(check: Callable[[], Awaitable[bool]], timeout_s: float = 15
 
 async def test_start_offline_fails_at_once_and_replans(gcs: Gcs, base_url: str) -> None:
     vehicle_id, _ = await token_for(gcs)
-    delivery = await gcs.delivery(vehicle_id=vehicle_id)
+    delivery = await gcs.create_delivery(vehicle_id=vehicle_id)
     started = expect(await gcs.operator.post(f"/api/deliveries/{delivery['id']}/start"), 202)
     assert started["command"]["status"] == "failed"
     assert "offline" in started["command"]["result_message"]
@@ -51,8 +52,8 @@ async def test_start_offline_fails_at_once_and_replans(gcs: Gcs, base_url: str) 
 
 async def test_start_sends_the_assignment_then_the_command(gcs: Gcs, base_url: str) -> None:
     vehicle_id, token = await token_for(gcs)
-    parcel = await gcs.parcel(weight_kg=2.25)
-    delivery = await gcs.delivery(vehicle_id=vehicle_id, parcel_id=parcel["id"])
+    parcel = await gcs.create_parcel(weight_kg=2.25)
+    delivery = await gcs.create_delivery(vehicle_id=vehicle_id, parcel_id=parcel["id"])
     agent = await FakeAgent.connect(base_url, token)
     started = expect(await gcs.operator.post(f"/api/deliveries/{delivery['id']}/start"), 202)
     assignment = await agent.expect(AssignDelivery)
@@ -106,7 +107,7 @@ async def _status_is(gcs: Gcs, delivery_id: int, command_id: str, status: str) -
 
 async def test_unanswered_start_times_out_and_replans(gcs: Gcs, base_url: str) -> None:
     vehicle_id, token = await token_for(gcs)
-    delivery = await gcs.delivery(vehicle_id=vehicle_id)
+    delivery = await gcs.create_delivery(vehicle_id=vehicle_id)
     agent = await FakeAgent.connect(base_url, token)
     expect(await gcs.operator.post(f"/api/deliveries/{delivery['id']}/start"), 202)
     await agent.expect(Command)

@@ -16,7 +16,8 @@ from skydrop_contracts.link import (
     Hello,
     LinkError,
 )
-from tests.support.gcs import Gcs, expect
+from tests.support.gcs import Gcs
+from tests.support.gcs_client import expect
 
 from .conftest import token_for
 from .peers import FakeAgent

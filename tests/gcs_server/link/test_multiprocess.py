@@ -15,7 +15,8 @@ import pytest
 
 from skydrop_contracts.enums import AgentState, CommandAction
 from skydrop_contracts.link import CLOSE_REPLACED, Command, CommandResult, RequestSnapshot
-from tests.support.gcs import Gcs, expect
+from tests.support.gcs import Gcs
+from tests.support.gcs_client import expect
 from tests.support.services import free_port, tcp_reachable
 
 from .conftest import FAST_LINK, require_redis, started_delivery
@@ -94,7 +95,7 @@ async def test_a_vehicle_left_online_by_a_killed_process_goes_offline(
 ) -> None:
     shared = {"redis_url": require_redis(), "redis_prefix": redis_prefix}
     survivor, survivor_url = await make_served(**shared)
-    vehicle, token = await survivor.vehicle()
+    vehicle, token = await survivor.create_vehicle()
     watcher = await Browser.connect(survivor_url, f"token={bearer(survivor)}")
     async with gcs_process(database_url, tmp_path, shared) as doomed_url:
         agent = await FakeAgent.connect(doomed_url, token)

@@ -6,7 +6,8 @@ import asyncio
 import contextlib
 from typing import Any
 
-from tests.support.gcs import Gcs, expect
+from tests.support.gcs import Gcs
+from tests.support.gcs_client import expect
 
 from .conftest import token_for
 from .peers import FakeAgent

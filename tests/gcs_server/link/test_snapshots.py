@@ -8,7 +8,8 @@ import cv2
 import numpy as np
 
 from skydrop_contracts.link import GcsAck, LinkError, RequestSnapshot, Snapshot
-from tests.support.gcs import Gcs, expect
+from tests.support.gcs import Gcs
+from tests.support.gcs_client import expect
 
 from .conftest import started_delivery, token_for
 from .peers import Browser, FakeAgent

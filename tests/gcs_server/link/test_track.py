@@ -8,7 +8,8 @@ from datetime import datetime
 from skydrop_contracts.enums import AgentState as S
 from skydrop_contracts.enums import EventKind as K
 from skydrop_contracts.link import GcsAck, LinkError
-from tests.support.gcs import Gcs, expect
+from tests.support.gcs import Gcs
+from tests.support.gcs_client import expect
 
 from .conftest import started_delivery, token_for
 from .peers import FakeAgent

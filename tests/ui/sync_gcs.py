@@ -1,6 +1,6 @@
 """A real GCS for browser tests and the UI benchmark: ``skydrop-gcs serve`` as its own
 process (started by tests/support/system.py) on a free loopback port and a fresh SQLite
-database, with one account per role.
+database, with one account per role logged in.
 
 The browser talks to it over real HTTP and WebSocket, exactly as in production; the
 built UI (``gcs_web/dist``) is what it serves at ``/``.
@@ -11,7 +11,7 @@ from __future__ import annotations
 import asyncio
 import tempfile
 import threading
-from collections.abc import Callable, Coroutine, Iterator
+from collections.abc import Coroutine, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -19,7 +19,8 @@ from typing import Any, TypeVar
 
 import httpx
 
-from tests.support.system import Gcs, System
+from tests.support.gcs_client import GcsClient
+from tests.support.system import GcsProcess, System
 
 T = TypeVar("T")
 
@@ -30,9 +31,6 @@ PASSWORDS = {
     "operator": "operator-pass-1234",
     "viewer": "viewer-pass-1234",
 }
-#: The default simulated world (drone_agent/sim/worlds/default.toml): home pad and roof marker.
-HOME = {"lat": 36.38310, "lon": 127.36630, "alt_amsl": 72.0}
-MARKER = {"lat": 36.3838644, "lon": 127.3672495, "alt_amsl": 84.0}
 
 
 class LoopThread:
@@ -55,54 +53,42 @@ class LoopThread:
 
 
 @dataclass
-class GcsProcess:
-    """A running GCS (tests/support/system.py) with sync REST clients per role; ``system``
-    and ``run`` start more processes (simulators, agents) beside it."""
+class SyncGcs:
+    """A running GCS process (tests/support/system.py) for sync callers.
 
-    url: str
-    system_gcs: Gcs
+    ``api`` is its ``GcsClient`` with an admin, an operator and a viewer logged in; its
+    coroutines run on the harness's loop through ``run``: ``gcs.run(gcs.api.create_parcel())``.
+    ``client(role)`` is a blocking httpx client with the token of ``api``'s client for that
+    role, for raw requests; ``system`` starts more processes (simulators, agents) beside it.
+    """
+
+    process: GcsProcess
     system: System
-    run: Callable[..., Any]
+    loop: LoopThread
     _clients: dict[str, httpx.Client] = field(default_factory=dict)
 
+    @property
+    def url(self) -> str:
+        return self.process.url
+
+    @property
+    def api(self) -> GcsClient:
+        return self.process.api
+
+    def run(self, coro: Coroutine[Any, Any, T]) -> T:
+        """Run a coroutine of the harness (``api``, ``system``) to its end on the loop thread."""
+        return self.loop.run(coro)
+
     def client(self, role: str = "admin") -> httpx.Client:
-        """A REST client logged in as the account of ``role`` (bearer token)."""
+        """A blocking REST client logged in as the account of ``role`` (bearer token)."""
         if role not in self._clients:
-            password = self.system_gcs.admin_password if role == "admin" else PASSWORDS[role]
-            r = httpx.post(
-                f"{self.url}/api/auth/login",
-                json={"username": role, "password": password},
-                timeout=10,
-            )
-            r.raise_for_status()
+            logged_in: httpx.AsyncClient = getattr(self.api, role)
             self._clients[role] = httpx.Client(
                 base_url=self.url,
                 timeout=10,
-                headers={"Authorization": f"Bearer {r.json()['access_token']}"},
+                headers={"Authorization": logged_in.headers["Authorization"]},
             )
         return self._clients[role]
-
-    def vehicle(
-        self, name: str, home: dict[str, float] = HOME, **limits: float
-    ) -> tuple[dict[str, Any], str]:
-        r = self.client("admin").post(
-            "/api/vehicles", json={"name": name, "home": home, "limits": limits}
-        )
-        assert r.status_code == 201, r.text
-        body = r.json()
-        return body["vehicle"], body["token"]
-
-    def parcel(self, **fields: Any) -> dict[str, Any]:
-        body = {
-            "weight_kg": 1.2,
-            "recipient_name": "Ji-woo Park",
-            "recipient_phone": "+82 10 1234 5678",
-            "recipient_address": "Hand-over facility, roof pad 1",
-            **fields,
-        }
-        r = self.client("operator").post("/api/parcels", json=body)
-        assert r.status_code == 201, r.text
-        return r.json()
 
     def close(self) -> None:
         for c in self._clients.values():
@@ -110,8 +96,8 @@ class GcsProcess:
 
 
 @contextmanager
-def running_gcs(settings: dict[str, str] | None = None, speed: float = 1.0) -> Iterator[GcsProcess]:
-    """A GCS on a fresh database with the accounts admin, operator and viewer;
+def running_gcs(settings: dict[str, str] | None = None, speed: float = 1.0) -> Iterator[SyncGcs]:
+    """A GCS on a fresh database with the accounts admin, operator and viewer, logged in;
     ``speed`` is the speed factor of simulators started beside it."""
     if not (WEB_DIST / "index.html").is_file():
         raise RuntimeError(f"{WEB_DIST} is not built: run `make web`")
@@ -123,12 +109,14 @@ def running_gcs(settings: dict[str, str] | None = None, speed: float = 1.0) -> I
             gcs = loop.run(system.start_gcs(**options))
             for role in ("operator", "viewer"):
                 body = {"username": role, "password": PASSWORDS[role], "role": role}
-                loop.run(gcs.call("POST", "/api/users", json=body))
-            process = GcsProcess(gcs.url, gcs, system, loop.run)
+                loop.run(gcs.api.call("POST", "/api/users", json=body))
+            gcs.api.operator = loop.run(gcs.api.login("operator", PASSWORDS["operator"]))
+            gcs.api.viewer = loop.run(gcs.api.login("viewer", PASSWORDS["viewer"]))
+            harness = SyncGcs(gcs, system, loop)
             try:
-                yield process
+                yield harness
             finally:
-                process.close()
+                harness.close()
         finally:
             loop.run(system.close())
             loop.close()
