@@ -80,6 +80,16 @@ class AgentState(StrEnum):
     FAILED = "failed"
 
 
+#: Delivery statuses that are final: the GCS changes nothing of such a delivery again.
+ENDED_DELIVERY_STATUSES = frozenset(
+    {
+        DeliveryStatus.COMPLETED,
+        DeliveryStatus.RETURNED,
+        DeliveryStatus.ABORTED,
+        DeliveryStatus.FAILED,
+        DeliveryStatus.CANCELLED,
+    }
+)
 #: Agent states that end a delivery: nothing more happens in them.
 TERMINAL_STATES = frozenset({AgentState.COMPLETED, AgentState.ABORTED, AgentState.FAILED})
 #: Agent states in which the agent is flying the vehicle (or has it in the air). ``HOLD``

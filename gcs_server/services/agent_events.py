@@ -17,13 +17,14 @@ from sqlalchemy import delete, select
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.ext.asyncio import AsyncSession
 
+from skydrop_contracts.enums import ENDED_DELIVERY_STATUSES
 from skydrop_contracts.link import Event, Snapshot
 
 from ..errors import Invalid, NotFound
 from ..models import CameraSnapshot, Delivery, DeliveryEvent, OpsStatus
 from . import audit, fleet
 from .audit import Actor
-from .delivery_progress import TERMINAL, apply_event
+from .delivery_progress import apply_event
 
 log = structlog.get_logger(__name__)
 
@@ -87,7 +88,7 @@ async def record_event(
                 status=[before[0].value, delivery.status.value],
                 parcel_status=[before[1].value, delivery.parcel.status.value],
             )  # fmt: skip
-            if delivery.status in TERMINAL:
+            if delivery.status in ENDED_DELIVERY_STATUSES:
                 fleet.set_status(
                     session, Actor.vehicle(vehicle_id), delivery.vehicle, OpsStatus.TURNAROUND
                 )

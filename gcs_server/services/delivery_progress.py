@@ -27,6 +27,7 @@ from datetime import datetime
 
 from skydrop_contracts.enums import (
     AIRBORNE_STATES,
+    ENDED_DELIVERY_STATUSES,
     AgentState,
     DeliveryStatus,
     EventKind,
@@ -36,15 +37,6 @@ from skydrop_contracts.enums import (
 from ..models import Delivery
 from ..models.base import JsonDict
 
-TERMINAL = frozenset(
-    {
-        DeliveryStatus.COMPLETED,
-        DeliveryStatus.RETURNED,
-        DeliveryStatus.ABORTED,
-        DeliveryStatus.FAILED,
-        DeliveryStatus.CANCELLED,
-    }
-)
 _RANK = {
     DeliveryStatus.PLANNED: 0,
     DeliveryStatus.STARTING: 1,
@@ -65,7 +57,7 @@ def progress_after(
     delivery: DeliveryStatus, parcel: ParcelStatus, kind: EventKind, state: AgentState
 ) -> Progress | None:
     """The statuses after an event of ``kind`` reporting agent ``state``; None: no change."""
-    if delivery in TERMINAL:
+    if delivery in ENDED_DELIVERY_STATUSES:
         return None
     released = parcel is ParcelStatus.DELIVERED or kind is EventKind.PARCEL_RELEASED
     new: Progress | None
@@ -86,7 +78,7 @@ def progress_after(
         new = None
     if new is None or (new.delivery, new.parcel) == (delivery, parcel):
         return None
-    if new.delivery not in TERMINAL and _RANK[new.delivery] < _RANK[delivery]:
+    if new.delivery not in ENDED_DELIVERY_STATUSES and _RANK[new.delivery] < _RANK[delivery]:
         return None
     return new
 
@@ -124,7 +116,7 @@ def apply_event(
         return False
     if progress.delivery is not delivery.status:
         delivery.status = progress.delivery
-        if progress.delivery in TERMINAL:
+        if progress.delivery in ENDED_DELIVERY_STATUSES:
             delivery.ended_at = at
             delivery.result = (message or f"the agent reports {state.value}")[:1000]
     if progress.parcel is not parcel.status:

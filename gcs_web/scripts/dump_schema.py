@@ -70,7 +70,7 @@ def _api_schemas() -> tuple[dict[str, Any], set[str]]:
     return json.loads(text), requests
 
 
-#: The agent-state sets the UI reasons with, as string enumerations (gen-types.mjs gives
+#: The state and status sets the UI reasons with, as string enumerations (gen-types.mjs gives
 #: each enumeration a runtime list of its values too).
 _STATE_SETS = {
     "AirborneState": (
@@ -78,6 +78,10 @@ _STATE_SETS = {
         "Agent states in which the agent is flying the vehicle (``hold`` is kept apart).",
     ),
     "TerminalState": (enums.TERMINAL_STATES, "Agent states that end a delivery."),
+    "EndedDeliveryStatus": (
+        enums.ENDED_DELIVERY_STATUSES,
+        "Delivery statuses that are final.",
+    ),
 }
 
 
@@ -101,7 +105,8 @@ def schema() -> dict[str, Any]:
             "title": name,
             "description": description,
             "type": "string",
-            "enum": [m.value for m in enums.AgentState if m in members],
+            # In the enumeration's own order, so the generated list is stable.
+            "enum": [m.value for m in type(next(iter(members))) if m in members],
         }
     # One root that reaches every definition, so the generator emits all of them.
     return {

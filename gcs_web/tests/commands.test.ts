@@ -1,5 +1,5 @@
 import { describe, expect, it } from "vitest";
-import { commandBlocker, commandView, isAirborne } from "../src/lib/commands";
+import { commandBlocker, commandView, ENDED_DELIVERIES, FINAL_STATES, isAirborne } from "../src/lib/commands";
 
 describe("which commands are allowed", () => {
   it("viewers never act, whatever the state", () => {
@@ -53,5 +53,22 @@ describe("command result display", () => {
     });
     expect(commandView("land", "failed", "not armed").tone).toBe("bad");
     expect(commandView("abort", "timed_out").text).toMatch(/timed out/);
+  });
+});
+
+describe("what has ended", () => {
+  it("a delivery's final statuses include coming back with the parcel and a cancellation", () => {
+    for (const status of ["completed", "returned", "aborted", "failed", "cancelled"]) {
+      expect(ENDED_DELIVERIES.has(status)).toBe(true);
+    }
+    for (const status of ["planned", "starting", "in_flight", "returning"]) {
+      expect(ENDED_DELIVERIES.has(status)).toBe(false);
+    }
+  });
+
+  it("an agent's final states are agent states, not delivery statuses", () => {
+    expect(FINAL_STATES.has("completed")).toBe(true);
+    expect(FINAL_STATES.has("returned")).toBe(false);
+    expect(FINAL_STATES.has("returning")).toBe(false);
   });
 });

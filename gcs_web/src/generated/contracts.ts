@@ -19,6 +19,7 @@ export type SkydropContracts =
   | DeliveryOut
   | DeliveryStatus
   | DeliverySummary
+  | EndedDeliveryStatus
   | ErrorOut
   | EventKind
   | EventOut
@@ -169,6 +170,10 @@ export type ParcelStatus =
  */
 export type OpsStatus = "available" | "in_flight" | "turnaround" | "maintenance";
 export type VehicleStatus = "offline" | "stale" | "online";
+/**
+ * Delivery statuses that are final.
+ */
+export type EndedDeliveryStatus = "completed" | "returned" | "aborted" | "failed" | "cancelled";
 export type GpsFix = "none" | "2d" | "3d" | "dgps" | "rtk_float" | "rtk_fixed";
 export type LiveFrame = (
   | LiveTelemetry
@@ -1145,6 +1150,13 @@ export const DeliveryStatusValues: readonly DeliveryStatus[] = [
   "starting",
   "in_flight",
   "returning",
+  "completed",
+  "returned",
+  "aborted",
+  "failed",
+  "cancelled",
+];
+export const EndedDeliveryStatusValues: readonly EndedDeliveryStatus[] = [
   "completed",
   "returned",
   "aborted",

@@ -8,6 +8,8 @@ import {
   AirborneStateValues,
   type CommandAction,
   type CommandStatus,
+  type EndedDeliveryStatus,
+  EndedDeliveryStatusValues,
   type Role,
   TerminalStateValues,
 } from "../generated/contracts";
@@ -17,6 +19,9 @@ export const AIRBORNE_STATES: ReadonlySet<string> = new Set<AgentState>([...Airb
 
 /** States that end a delivery: nothing more to command. */
 export const FINAL_STATES: ReadonlySet<string> = new Set<AgentState>(TerminalStateValues);
+
+/** Delivery statuses that are final (a delivery's status, not its agent's state). */
+export const ENDED_DELIVERIES: ReadonlySet<string> = new Set<EndedDeliveryStatus>(EndedDeliveryStatusValues);
 
 export const ACTION_LABEL: Record<CommandAction, string> = {
   start: "Start delivery",

@@ -9,7 +9,7 @@ import { endpoints } from "../api/endpoints";
 import type { DeliveryDetail } from "../api/types";
 import type { AppContext } from "../app";
 import type { CommandAction, LiveSnapshot } from "../generated/contracts";
-import { FINAL_STATES } from "../lib/commands";
+import { ENDED_DELIVERIES } from "../lib/commands";
 import { fmtDateTime, fmtDistance, fmtDuration, humanize } from "../lib/format";
 import { isLandingPhase } from "../lib/stateStyle";
 import type { Screen } from "../router";
@@ -155,7 +155,8 @@ export class DeliveryScreen implements Screen {
   private agentState(): string | null {
     const live = this.ctx.store.vehicles.get(this.d!.vehicle_id);
     const t = live?.telemetry;
-    if (t && (t.delivery_id === this.d!.id || t.delivery_id == null) && !FINAL_STATES.has(this.status)) return t.state;
+    if (t && (t.delivery_id === this.d!.id || t.delivery_id == null) && !ENDED_DELIVERIES.has(this.status))
+      return t.state;
     return live?.presence?.delivery_id === this.d!.id
       ? (live.presence.agent_state ?? this.d!.agent_state)
       : this.d!.agent_state;
@@ -179,7 +180,7 @@ export class DeliveryScreen implements Screen {
       !isLandingPhase(state) &&
       state !== "landed" &&
       this.snapshotEl.childElementCount &&
-      FINAL_STATES.has(this.status)
+      ENDED_DELIVERIES.has(this.status)
     ) {
       setChildren(this.snapshotEl);
     }

@@ -4,6 +4,7 @@ import { endpoints } from "../api/endpoints";
 import type { DeliverySummary } from "../api/types";
 import type { AppContext } from "../app";
 import { DeliveryStatusValues } from "../generated/contracts";
+import { ENDED_DELIVERIES } from "../lib/commands";
 import { fmtDateTime, fmtDistance, fmtNumber, humanize } from "../lib/format";
 import type { Screen } from "../router";
 import { h, setChildren } from "../ui/dom";
@@ -93,7 +94,7 @@ export class HistoryScreen implements Screen {
   }
 
   private row(d: DeliverySummary): HTMLElement {
-    const active = !["completed", "returned", "aborted", "failed", "cancelled"].includes(d.status);
+    const active = !ENDED_DELIVERIES.has(d.status);
     return h(
       "tr",
       { "data-delivery": d.id },
