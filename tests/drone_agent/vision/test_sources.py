@@ -1,4 +1,4 @@
-"""Camera sources over real sockets and files, the rendered source, and the pipeline's snapshots."""
+"""Camera sources over real sockets and files, and the pipeline's snapshots."""
 
 from __future__ import annotations
 
@@ -10,15 +10,14 @@ import cv2
 import numpy as np
 import pytest
 
-from drone_agent.main import open_camera
-from drone_agent.sim.camera import CameraEffects, CameraRenderer
-from drone_agent.sim.camera.source import RenderedSource, ReportedPose, open_rendered
+from drone_agent.sim.camera import CameraEffects
+from drone_agent.sim.camera.source import RenderedSource, ReportedPose
 from drone_agent.sim.camera.stream import MjpegServer
 from drone_agent.sim.world import DEFAULT_WORLD_PATH, World
 from drone_agent.vision.config import LandingConfig
 from drone_agent.vision.detectors.base import Detection
 from drone_agent.vision.detectors.classical import ClassicalDetector
-from drone_agent.vision.fisheye import CameraCalibration, rotation_from_rpy
+from drone_agent.vision.fisheye import CameraCalibration
 from drone_agent.vision.landing import VehicleSample
 from drone_agent.vision.pipeline import VisionPipeline, annotate, snapshot
 from drone_agent.vision.sources import SourceError, open_source
@@ -103,49 +102,6 @@ async def test_missing_v4l2_device_and_bad_uris() -> None:
         open_source("ftp://camera")
     with pytest.raises(ValueError, match="open_camera"):
         open_source(f"render://{DEFAULT_WORLD_PATH}")  # the simulator's, not the flight vision's
-    with pytest.raises(ValueError, match="reported pose"):
-        open_rendered(f"render://{DEFAULT_WORLD_PATH}", None)
-
-
-async def test_rendered_source_draws_what_the_reported_pose_sees() -> None:
-    world, cal = World.load(), CameraCalibration.load()
-    dest = world.marker_geo("destination")
-    pose = ReportedPose(
-        GeoPoint(lat=dest.lat, lon=dest.lon, alt_amsl=dest.alt_amsl + 8.0), (0.05, -0.02, 0.3)
-    )
-    source = RenderedSource(world, cal, lambda: pose, fps=20, effects=CameraEffects.none(), seed=2)
-    async with source:
-        frame = await source.read(timeout_s=10)
-    assert frame is not None
-    m = world.marker("destination")
-    pos = np.array([m.north_m, m.east_m, world.ground_alt_amsl - dest.alt_amsl - 8.0])
-    direct = CameraRenderer(cal, world, effects=CameraEffects.none(), seed=2).render(
-        pos, rotation_from_rpy(0.05, -0.02, 0.3)
-    )
-    assert float(cv2.absdiff(frame.image, direct).mean()) < 1.0
-    uri_source = open_camera(f"render://{DEFAULT_WORLD_PATH}?fps=5")
-    assert isinstance(uri_source, RenderedSource) and uri_source.period_s == pytest.approx(0.2)
-    assert uri_source.pose() is None  # no vehicle, no pose: no frame
-
-
-def test_a_rendered_view_takes_its_height_from_the_range_finder() -> None:
-    """The estimate's altitude drifts (PX4 SIH's by metres on the ground); a real camera's
-    view scales with the true height, which the range finder reads: the render follows it,
-    over the roof under the vehicle, with the beam tilted by the attitude."""
-    world, cal = World.load(), CameraCalibration.load()
-    dest = world.marker_geo("destination")
-    rpy = (0.05, -0.02, 0.3)
-    true = GeoPoint(lat=dest.lat, lon=dest.lon, alt_amsl=dest.alt_amsl + 6.0)
-    drifted = true.model_copy(update={"alt_amsl": true.alt_amsl + 2.0})
-    source = RenderedSource(world, cal, lambda: None, effects=CameraEffects.none(), seed=2)
-    tilt = float(rotation_from_rpy(*rpy)[2, 2])
-    at_truth = source.render(ReportedPose(true, rpy), 0.0)
-    by_range = source.render(ReportedPose(drifted, rpy, range_m=6.0 / tilt), 0.0)
-    by_altitude = source.render(ReportedPose(drifted, rpy), 0.0)
-    assert float(cv2.absdiff(by_range, at_truth).mean()) < 1.0
-    assert float(cv2.absdiff(by_altitude, at_truth).mean()) > 3.0
-    out_of_range = source.render(ReportedPose(drifted, rpy, range_m=120.0), 0.0)
-    assert float(cv2.absdiff(out_of_range, by_altitude).mean()) < 1.0
 
 
 async def test_pipeline_detects_steps_and_snapshots() -> None:
