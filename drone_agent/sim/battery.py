@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from pydantic import BaseModel, ConfigDict, Field
 
-from drone_agent.sim.physics import GRAVITY_M_S2, AirframeConfig
+from drone_agent.sim.airframe import GRAVITY_M_S2, AirframeConfig
 
 #: Li-Po open-circuit voltage per cell against state of charge (0..1).
 _OCV_CURVE = (

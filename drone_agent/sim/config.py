@@ -30,10 +30,10 @@ from typing import Any
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from drone_agent.sim.airframe import AirframeConfig
 from drone_agent.sim.battery import BatteryConfig
 from drone_agent.sim.camera import CameraEffects
 from drone_agent.sim.obstacles import ObstacleSensorConfig
-from drone_agent.sim.physics import AirframeConfig
 from drone_agent.sim.sensors import NoiseConfig
 from drone_agent.sim.vehicle import VehicleSetup
 from drone_agent.sim.wind import WindConfig

@@ -22,6 +22,7 @@ import random
 from collections import deque
 from dataclasses import dataclass, field
 
+from drone_agent.sim.airframe import AirframeConfig, ControlLimits
 from drone_agent.sim.autopilot.commander import Commander
 from drone_agent.sim.autopilot.commands import Command, handle_command
 from drone_agent.sim.autopilot.context import FlightContext, Home
@@ -32,7 +33,7 @@ from drone_agent.sim.autopilot.navigator import Navigator
 from drone_agent.sim.autopilot.params import ParamTable
 from drone_agent.sim.battery import Battery, BatteryConfig
 from drone_agent.sim.obstacles import ObstacleSensorConfig, scan, solids
-from drone_agent.sim.physics import AirframeConfig, ControlLimits, Multicopter
+from drone_agent.sim.physics import Multicopter
 from drone_agent.sim.rotation import Vec3, quat_to_euler
 from drone_agent.sim.sensors import (
     Estimate,

@@ -17,9 +17,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from drone_agent.config import FlightSettings
+from drone_agent.sim.airframe import AirframeConfig, ControlLimits
 from drone_agent.sim.camera import CameraEffects, CameraRenderer, Scene, perturbed_calibration
 from drone_agent.sim.camera.designs import MarkerDesign, mean_luminance
-from drone_agent.sim.physics import AirframeConfig, ControlLimits, Multicopter, Setpoint
+from drone_agent.sim.physics import Multicopter, Setpoint
 from drone_agent.sim.rotation import quat_to_mat
 from drone_agent.sim.sensors import Estimator, Gps, NoiseConfig, RangeFinder
 from drone_agent.sim.wind import WindConfig, WindModel

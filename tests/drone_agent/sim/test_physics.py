@@ -8,8 +8,9 @@ import random
 import numpy as np
 import pytest
 
+from drone_agent.sim.airframe import AirframeConfig, ControlLimits
 from drone_agent.sim.battery import Battery, BatteryConfig
-from drone_agent.sim.physics import AirframeConfig, ControlLimits, Multicopter, Setpoint
+from drone_agent.sim.physics import Multicopter, Setpoint
 from drone_agent.sim.sensors import Estimator, Gps, NoiseConfig, RangeFinder
 from drone_agent.sim.wind import WindConfig, WindModel
 from drone_agent.sim.world import World
