@@ -202,6 +202,26 @@ class Settings(BaseSettings):
         description="each leg's time window is widened by this on both sides (start delays, slow legs), s",
     )
 
+    # --- tactical separation of vehicles in flight
+    separation_horizontal_m: float = Field(
+        default=30.0,
+        gt=0.0,
+        le=5000.0,
+        description="two vehicles in flight closer than this sideways, and than the vertical minimum in height, have lost separation, m",
+    )
+    separation_vertical_m: float = Field(
+        default=15.0,
+        gt=0.0,
+        le=1000.0,
+        description="vertical separation minimum between two vehicles in flight, m",
+    )
+    separation_hysteresis_m: float = Field(
+        default=5.0,
+        ge=0.0,
+        le=1000.0,
+        description="separation is regained only this far beyond either minimum, so position noise at the edge raises no new alarm, m",
+    )
+
     # --- agent link (used by gcs_server.link)
     command_timeout_s: float = Field(
         default=10.0,

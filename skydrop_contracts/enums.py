@@ -128,6 +128,7 @@ class EventKind(StrEnum):
     EXTERNAL_MODE_CHANGE = "external_mode_change"  # someone else took control; the agent yields
     GEOFENCE_BREACH = "geofence_breach"  # PX4 reports the fence breached and acts (GF_ACTION)
     OBSTACLE_DETECTED = "obstacle_detected"  # something in the way ahead: the vehicle holds
+    SEPARATION = "separation"  # raised by the GCS: a vehicle too close (body.lost), or clear again
     GCS_LINK = "gcs_link"  # GCS link lost / restored
     AUTOPILOT_LINK = "autopilot_link"  # autopilot link lost / restored
     WARNING = "warning"

@@ -1,7 +1,8 @@
 """The agent link as one part of the GCS runtime: built, started and closed together.
 
 ``open_link`` picks the hub (Redis when ``SKYDROP_REDIS_URL`` is set, else
-in-process) and runs the background work: track flushing and the monitor.
+in-process) and runs the background work: track flushing, the monitor and the
+tactical separation check.
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ from .dispatcher import LinkDispatcher
 from .monitor import LinkMonitor
 from .publish import LivePublisher
 from .registry import LinkRegistry
+from .separation import SeparationMonitor
 from .session import LinkParts
 
 log = structlog.get_logger(__name__)
@@ -45,16 +47,20 @@ class AgentLink:
         self.hub = hub
         publisher = LivePublisher(hub)
         recorder = TrackRecorder(sessions)
-        self.parts = LinkParts(settings, sessions, publisher, recorder)
         self.registry = LinkRegistry(hub)
+        self.dispatcher = LinkDispatcher(sessions, self.registry, publisher)
+        self.separation = SeparationMonitor(
+            settings, sessions, self.registry, publisher, self.dispatcher, hub
+        )
+        self.parts = LinkParts(settings, sessions, publisher, recorder, self.separation)
         self.monitor = LinkMonitor(settings, sessions, self.registry, publisher)
         self.fanout = LiveFanout(hub)
-        self.dispatcher = LinkDispatcher(sessions, self.registry, publisher)
         self._tasks: list[asyncio.Task[None]] = []
 
     async def start(self) -> None:
         await self.hub.start()
         await self.fanout.start()
+        await self.separation.start()
         self._tasks = [
             asyncio.create_task(self.parts.recorder.run(), name="track-recorder"),
             asyncio.create_task(self.monitor.run(), name="link-monitor"),
@@ -68,6 +74,7 @@ class AgentLink:
         for task in self._tasks:
             with contextlib.suppress(asyncio.CancelledError):
                 await task
+        await self.separation.aclose()
         await self.parts.recorder.flush()
         await self.fanout.aclose()
         await self.hub.aclose()

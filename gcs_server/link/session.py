@@ -51,6 +51,7 @@ from ..services.deliveries import UNDER_WAY
 from ..services.telemetry import TrackRecorder
 from .messages import assignment_of, describe_error, frame_id
 from .publish import LivePublisher
+from .separation import SeparationMonitor
 from .stats import LinkStats
 from .transport import AgentSocket, Disconnected, ErrorCode
 
@@ -65,6 +66,7 @@ class LinkParts:
     sessions: async_sessionmaker[AsyncSession]
     publisher: LivePublisher
     recorder: TrackRecorder
+    separation: SeparationMonitor
 
 
 class AgentSession:
@@ -236,7 +238,9 @@ class AgentSession:
         self.agent_state = telemetry.state
         self.delivery_id = telemetry.delivery_id
         await self._parts.publisher.telemetry(self.vehicle_id, received_at, raw)
-        if delivery_id is not None and self._deliveries[delivery_id] in UNDER_WAY:
+        under_way = delivery_id is not None and self._deliveries[delivery_id] in UNDER_WAY
+        self._parts.separation.observe(self.vehicle_id, telemetry, under_way)
+        if delivery_id is not None and under_way:
             self._parts.recorder.offer(self.vehicle_id, delivery_id, telemetry, now_s)
 
     async def _on_event(self, event: Event) -> None:

@@ -57,6 +57,7 @@ async def _record_and_dispatch(
     actor: Actor,
     delivery: Delivery,
     action: CommandAction,
+    reason: str | None = None,
 ) -> CommandRecord:
     command = CommandRecord(
         delivery_id=delivery.id,
@@ -66,6 +67,7 @@ async def _record_and_dispatch(
     )
     session.add(command)
     await session.flush()
+    why = {} if reason is None else {"reason": reason}
     audit.record(
         session,
         actor,
@@ -74,6 +76,7 @@ async def _record_and_dispatch(
         delivery.id,
         action=action.value,
         command_id=str(command.command_id),
+        **why,
     )
     await session.commit()
     try:
@@ -91,14 +94,17 @@ async def issue_command(
     actor: Actor,
     delivery_id: int,
     action: CommandAction,
+    *,
+    reason: str | None = None,
 ) -> CommandRecord:
+    """``reason``: why the command was given, in its audit entry (a command of the system)."""
     if action is CommandAction.START:
         raise Conflict("start a delivery with POST /api/deliveries/{id}/start")
     delivery = await get_delivery(session, delivery_id)
-    reason = refusal(action, delivery)
-    if reason is not None:
-        raise Conflict(reason)
-    return await _record_and_dispatch(session, dispatcher, actor, delivery, action)
+    refused = refusal(action, delivery)
+    if refused is not None:
+        raise Conflict(refused)
+    return await _record_and_dispatch(session, dispatcher, actor, delivery, action, reason)
 
 
 async def start_delivery(

@@ -184,6 +184,45 @@ describe("live store", () => {
     expect(h.store.alarms.list()).toHaveLength(0);
   });
 
+  it("a loss of separation is an alarm on each vehicle, per other vehicle, restored when apart", () => {
+    const h = harness();
+    const separation = (seq: number, vehicle: number, other: number, lost: boolean, message: string) =>
+      ({
+        type: "event",
+        vehicle_id: vehicle,
+        delivery_id: 10 + vehicle,
+        event_id: `s${seq}`,
+        seq: 0,
+        kind: "separation",
+        state: "enroute",
+        message,
+        body: { lost, other_vehicle_id: other },
+        ts: `2025-01-01T00:00:0${seq}Z`,
+        received_at: `2025-01-01T00:00:0${seq}Z`,
+      }) as const;
+    h.store.ingest(
+      [separation(1, 1, 2, true, "separation lost: 'b' is 18 m away"), separation(1, 2, 1, true, "lost")],
+      0,
+    );
+    h.store.ingest([separation(2, 1, 3, true, "separation lost: 'c' is 25 m away")], 0);
+    expect(h.store.alarms.list()).toMatchObject([
+      { kind: "separation", vehicleId: 1, key: "separation:1:2", restoredAt: null, event: false },
+      { kind: "separation", vehicleId: 2, key: "separation:2:1", restoredAt: null },
+      { kind: "separation", vehicleId: 1, key: "separation:1:3", restoredAt: null },
+    ]);
+    h.store.ingest([separation(3, 1, 2, false, "separation regained"), separation(3, 2, 1, false, "regained")], 0);
+    expect(h.store.alarms.isActive("separation", 1)).toBe(false); // keyed by the pair, not the vehicle
+    const [withB, fromA, withC] = h.store.alarms.list();
+    expect([withB.restoredAt, fromA.restoredAt, withC.restoredAt]).toEqual([
+      new Date("2025-01-01T00:00:03Z"),
+      new Date("2025-01-01T00:00:03Z"),
+      null,
+    ]);
+    expect(withB.message).toBe("separation lost: 'b' is 18 m away"); // what happened stays on screen
+    h.store.ingest([separation(4, 1, 2, true, "separation lost again")], 0);
+    expect(h.store.alarms.list().find((a) => a.key === "separation:1:2")).toMatchObject({ restoredAt: null });
+  });
+
   it("an autopilot link that is down at first sight raises an alarm", () => {
     const h = harness();
     h.store.ingest([tm(4, telemetry(1, 47, { autopilot_connected: false }))], 0);

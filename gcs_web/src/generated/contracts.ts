@@ -159,6 +159,7 @@ export type EventKind =
   | "external_mode_change"
   | "geofence_breach"
   | "obstacle_detected"
+  | "separation"
   | "gcs_link"
   | "autopilot_link"
   | "warning"
@@ -1181,6 +1182,7 @@ export const EventKindValues: readonly EventKind[] = [
   "external_mode_change",
   "geofence_breach",
   "obstacle_detected",
+  "separation",
   "gcs_link",
   "autopilot_link",
   "warning",

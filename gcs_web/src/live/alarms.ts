@@ -3,12 +3,14 @@
  * operator acknowledges it, even if the link comes back meanwhile (it then reads
  * "restored"): a short outage must not pass unseen. An agent's safety events (a geofence
  * breach, an obstacle ahead) raise alarms too; they have nothing to restore and stay
- * until acknowledged, the latest of a kind replacing the one before.
+ * until acknowledged, the latest of a kind replacing the one before. A loss of separation
+ * between two vehicles (the GCS's `separation` events) is an alarm on each of them, one
+ * per other vehicle, restored when they are apart again.
  */
 
 import type { EventKind } from "../generated/contracts";
 
-export type AlarmKind = "gcs_link" | "autopilot_link" | "live_stream" | EventAlarmKind;
+export type AlarmKind = "gcs_link" | "autopilot_link" | "live_stream" | "separation" | EventAlarmKind;
 
 /** Agent event kinds that are alarms. */
 export const EVENT_ALARMS = ["geofence_breach", "obstacle_detected"] as const satisfies readonly EventKind[];
@@ -29,16 +31,17 @@ export interface Alarm {
   event: boolean;
 }
 
-export function alarmKey(kind: AlarmKind, vehicleId: number | null): string {
-  return `${kind}:${vehicleId ?? "gcs"}`;
+/** `about`: what else the alarm is about (the other vehicle of a loss of separation). */
+export function alarmKey(kind: AlarmKind, vehicleId: number | null, about: number | null = null): string {
+  return `${kind}:${vehicleId ?? "gcs"}${about === null ? "" : `:${about}`}`;
 }
 
 export class AlarmBook {
   private readonly alarms = new Map<string, Alarm>();
 
   /** Raise (or re-raise after a restore) the alarm; returns true when the list changed. */
-  raise(kind: AlarmKind, vehicleId: number | null, message: string, at: Date): boolean {
-    const key = alarmKey(kind, vehicleId);
+  raise(kind: AlarmKind, vehicleId: number | null, message: string, at: Date, about: number | null = null): boolean {
+    const key = alarmKey(kind, vehicleId, about);
     const existing = this.alarms.get(key);
     if (existing && existing.restoredAt === null) return false;
     this.alarms.set(key, { key, vehicleId, kind, message, raisedAt: at, restoredAt: null, event: false });
@@ -53,8 +56,8 @@ export class AlarmBook {
   }
 
   /** The condition ended: the alarm stays, marked restored, until acknowledged. */
-  restore(kind: AlarmKind, vehicleId: number | null, at: Date): boolean {
-    const alarm = this.alarms.get(alarmKey(kind, vehicleId));
+  restore(kind: AlarmKind, vehicleId: number | null, at: Date, about: number | null = null): boolean {
+    const alarm = this.alarms.get(alarmKey(kind, vehicleId, about));
     if (!alarm || alarm.restoredAt !== null) return false;
     alarm.restoredAt = at;
     return true;

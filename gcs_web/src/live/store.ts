@@ -136,6 +136,8 @@ export class LiveStore {
           if (isEventAlarm(msg.kind)) {
             this.alarms.raiseEvent(msg.kind, msg.vehicle_id, msg.message, new Date(msg.ts));
             this.emitAlarms();
+          } else if (msg.kind === "separation") {
+            this.separation(msg);
           }
           for (const l of this.listeners) l.event?.(msg);
           break;
@@ -201,6 +203,17 @@ export class LiveStore {
       );
     }
     this.markChanged(p.vehicle_id);
+  }
+
+  /** The GCS's tactical check: separation from another vehicle lost (`body.lost`) or regained. */
+  private separation(e: LiveEvent): void {
+    const other = typeof e.body.other_vehicle_id === "number" ? e.body.other_vehicle_id : null;
+    const at = new Date(e.ts);
+    const changed =
+      e.body.lost === true
+        ? this.alarms.raise("separation", e.vehicle_id, e.message, at, other)
+        : this.alarms.restore("separation", e.vehicle_id, at, other);
+    if (changed) this.emitAlarms();
   }
 
   /** Raise on up → down (or on first sight of a down autopilot), restore on down → up. */
