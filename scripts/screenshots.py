@@ -5,7 +5,8 @@ landing by vision on it (the harness of the end-to-end tests, tests/support/syst
 on free loopback ports), and Debian's Chromium under Playwright (never a downloaded
 browser; ``SKYDROP_CHROMIUM`` overrides the path). It logs in, registers parcels, plans a
 delivery on the map, starts one, photographs the live map and the delivery view while the
-drone lands on the roof marker, lets it come home, and photographs the history::
+drone lands on the roof marker, lets it come home, photographs the history, and last the
+fleet with two more vehicles, one in maintenance, one with a delivery planned::
 
     python -m scripts.screenshots                 # every screen, into docs/images/ (a few minutes)
     python -m scripts.screenshots --quick --out /tmp/shots   # the screens without a flight
@@ -142,6 +143,24 @@ class Tour:
         save(page, self.out, "new-delivery")
         page.context.close()
 
+    def fleet(self) -> None:
+        """The fleet screen as an admin sees it, one vehicle in maintenance (taken last: the
+        other screens show the demo's one vehicle)."""
+        spare, _ = self.gcs.run(self.gcs.api.create_vehicle("hexa-2"))
+        third, _ = self.gcs.run(self.gcs.api.create_vehicle("hexa-3"))
+        self.gcs.run(self.gcs.api.create_delivery(vehicle_id=third["id"]))
+        self.api(
+            "PUT",
+            f"/api/vehicles/{spare['id']}/ops-status",
+            json={"status": "maintenance", "reason": "propeller swap"},
+        )
+        page = log_in(self.page(), "admin", self.gcs.process.admin_password)
+        page.get_by_role("link", name="Fleet").click()
+        rows = page.get_by_role("table", name="Fleet").locator("tbody tr[data-vehicle]")
+        expect(rows).to_have_count(3)
+        save(page, self.out, "fleet")
+        page.context.close()
+
     # ------------------------------------------------------------- a delivery, flown
 
     def fly(self, vehicle: Vehicle) -> None:
@@ -232,6 +251,7 @@ def run(out: Path, quick: bool, speed: float) -> int:
                     for process in system.processes:
                         print(f"--- {process.name}:\n{process.tail(40)}", file=sys.stderr)
                     raise
+            tour.fleet()
             if tour.errors:
                 print(f"uncaught errors in the page: {tour.errors}", file=sys.stderr)
                 return 1

@@ -2,6 +2,7 @@
 
 import type { AppContext } from "./app";
 import { DeliveryScreen } from "./screens/delivery";
+import { FleetScreen } from "./screens/fleet";
 import { HistoryScreen } from "./screens/history";
 import { HistoryDetailScreen } from "./screens/historyDetail";
 import { LiveScreen } from "./screens/live";
@@ -19,13 +20,19 @@ type Factory = (ctx: AppContext, params: Record<string, string>) => Screen;
 
 export const NAV = [
   { hash: "#/live", label: "Live map", actOnly: false },
+  { hash: "#/fleet", label: "Fleet", actOnly: false },
   { hash: "#/parcels", label: "Parcels", actOnly: false },
   { hash: "#/deliveries/new", label: "New delivery", actOnly: true },
   { hash: "#/history", label: "History", actOnly: false },
 ];
 
 const ROUTES: { pattern: RegExp; nav: string; create: Factory }[] = [
-  { pattern: /^#\/live$/, nav: "#/live", create: (ctx) => new LiveScreen(ctx) },
+  {
+    pattern: /^#\/live(?:\?vehicle=(?<vehicle>\d+))?$/,
+    nav: "#/live",
+    create: (ctx, p) => new LiveScreen(ctx, p.vehicle ? Number(p.vehicle) : null),
+  },
+  { pattern: /^#\/fleet$/, nav: "#/fleet", create: (ctx) => new FleetScreen(ctx) },
   { pattern: /^#\/parcels$/, nav: "#/parcels", create: (ctx) => new ParcelsScreen(ctx) },
   {
     pattern: /^#\/deliveries\/new(?:\?parcel=(?<parcel>\d+))?$/,

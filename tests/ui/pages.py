@@ -10,10 +10,11 @@ from playwright.sync_api import Page, expect
 from tests.ui.sync_gcs import PASSWORDS
 
 
-def log_in(page: Page, role: str) -> Page:
+def log_in(page: Page, role: str, password: str | None = None) -> Page:
+    """Log in as the account named after ``role`` (the admin's password is the process's own)."""
     page.goto("/")
     page.get_by_label("Username").fill(role)
-    page.get_by_label("Password").fill(PASSWORDS[role])
+    page.get_by_label("Password").fill(password or PASSWORDS[role])
     page.get_by_role("button", name="Log in").click()
     expect(page.get_by_role("status", name="Live stream")).to_have_text("live")
     return page

@@ -1,12 +1,15 @@
 """A scripted agent: a real agent-link WebSocket client that says hello and sends the
-telemetry it is told to. For screens whose subject is the browser (link alarms, the
-UI benchmark's fleet), not the agent; the full system test uses ``skydrop-agent``."""
+telemetry it is told to, and if asked accepts every command. For screens whose subject is
+the browser (link alarms, the fleet screen, the UI benchmark's fleet), not the agent; the
+full system test uses ``skydrop-agent``."""
 
 from __future__ import annotations
 
 import asyncio
 import contextlib
 import math
+import threading
+from collections.abc import Coroutine
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -15,7 +18,17 @@ from websockets.asyncio.client import ClientConnection
 
 from skydrop_contracts.enums import AgentState, GpsFix
 from skydrop_contracts.geo import LocalProjection
-from skydrop_contracts.link import AGENT_LINK_PATH, PROTOCOL_VERSION, Hello, Telemetry, encode
+from skydrop_contracts.link import (
+    AGENT_LINK_PATH,
+    PROTOCOL_VERSION,
+    Command,
+    CommandResult,
+    Hello,
+    Telemetry,
+    encode,
+    parse_gcs_message,
+)
+from tests.support.gcs_client import HOME
 
 
 def circling(
@@ -62,6 +75,8 @@ def circling(
 class ScriptedAgent:
     gcs_url: str
     token: str
+    #: Answer every command with success (a start then stays under way); else ignore them.
+    accept_commands: bool = False
     ws: ClientConnection | None = None
     seq: int = 0
     _reader: asyncio.Task[None] | None = field(default=None, repr=False)
@@ -81,8 +96,15 @@ class ScriptedAgent:
     async def _drain(self) -> None:
         assert self.ws
         with contextlib.suppress(websockets.ConnectionClosed):
-            async for _ in self.ws:  # acks and commands are not this agent's business
-                pass
+            async for raw in self.ws:  # acks are not this agent's business
+                if not self.accept_commands:
+                    continue
+                message = parse_gcs_message(raw)
+                if isinstance(message, Command):
+                    result = CommandResult(
+                        command_id=message.command_id, ok=True, state=AgentState.ENROUTE
+                    )
+                    await self.ws.send(encode(result))
 
     async def send(self, telemetry: Telemetry) -> None:
         assert self.ws
@@ -95,3 +117,69 @@ class ScriptedAgent:
         if self.ws:
             await self.ws.close()
             self.ws = None
+
+
+class AgentThread:
+    """A scripted agent on its own event loop, streaming 5 Hz telemetry while ``flying``:
+    a circle of ``radius_m`` about ``centre`` (the home pad unless given) at ``speed_m_s``,
+    with the fields in ``overrides``."""
+
+    def __init__(
+        self,
+        gcs_url: str,
+        token: str,
+        centre: LocalProjection | None = None,
+        radius_m: float = 40.0,
+        speed_m_s: float = 8.0,
+        accept_commands: bool = False,
+    ) -> None:
+        self.loop = asyncio.new_event_loop()
+        self.thread = threading.Thread(target=self.loop.run_forever, daemon=True)
+        self.thread.start()
+        self.agent = ScriptedAgent(gcs_url, token, accept_commands=accept_commands)
+        self.centre = centre or LocalProjection(HOME["lat"], HOME["lon"], HOME["alt_amsl"])
+        self.radius_m = radius_m
+        self.speed_m_s = speed_m_s
+        self.overrides: dict[str, Any] = {}
+        self._task: asyncio.Future[None] | None = None
+
+    def run(self, coro: Coroutine[Any, Any, Any]) -> Any:
+        return asyncio.run_coroutine_threadsafe(coro, self.loop).result(15)
+
+    async def _stream(self) -> None:
+        t = 0.0
+        while True:
+            await self.agent.send(
+                circling(
+                    self.centre,
+                    self.radius_m,
+                    0.0,
+                    t,
+                    self.agent.seq,
+                    speed_m_s=self.speed_m_s,
+                    **self.overrides,
+                )
+            )
+            t += 0.2
+            await asyncio.sleep(0.2)
+
+    def fly(self) -> None:
+        self.run(self.agent.connect(AgentState.ENROUTE))
+
+        async def start() -> None:
+            self._task = asyncio.ensure_future(self._stream())
+
+        self.run(start())
+
+    def drop_link(self) -> None:
+        async def stop() -> None:
+            if self._task:
+                self._task.cancel()
+            await self.agent.close()
+
+        self.run(stop())
+
+    def close(self) -> None:
+        self.drop_link()
+        self.loop.call_soon_threadsafe(self.loop.stop)
+        self.thread.join(5)

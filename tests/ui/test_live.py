@@ -4,69 +4,17 @@ raises an alarm that outlives the restore until it is acknowledged."""
 
 from __future__ import annotations
 
-import asyncio
 import re
-import threading
-from collections.abc import Callable, Coroutine, Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import Any
 
 import pytest
 from playwright.sync_api import Page, expect
 
-from skydrop_contracts.enums import AgentState
-from skydrop_contracts.geo import LocalProjection
-from tests.support.gcs_client import HOME
-from tests.ui.scripted_agent import ScriptedAgent, circling
+from tests.ui.scripted_agent import AgentThread
 from tests.ui.sync_gcs import SyncGcs
 
 pytestmark = pytest.mark.browser
-
-
-class AgentThread:
-    """A scripted agent on its own event loop, streaming 5 Hz telemetry while ``flying``."""
-
-    def __init__(self, gcs_url: str, token: str) -> None:
-        self.loop = asyncio.new_event_loop()
-        self.thread = threading.Thread(target=self.loop.run_forever, daemon=True)
-        self.thread.start()
-        self.agent = ScriptedAgent(gcs_url, token)
-        self.centre = LocalProjection(HOME["lat"], HOME["lon"], HOME["alt_amsl"])
-        self.overrides: dict[str, Any] = {}
-        self._task: asyncio.Future[None] | None = None
-
-    def run(self, coro: Coroutine[Any, Any, Any]) -> Any:
-        return asyncio.run_coroutine_threadsafe(coro, self.loop).result(15)
-
-    async def _stream(self) -> None:
-        t = 0.0
-        while True:
-            await self.agent.send(
-                circling(self.centre, 40.0, 0.0, t, self.agent.seq, **self.overrides)
-            )
-            t += 0.2
-            await asyncio.sleep(0.2)
-
-    def fly(self) -> None:
-        self.run(self.agent.connect(AgentState.ENROUTE))
-
-        async def start() -> None:
-            self._task = asyncio.ensure_future(self._stream())
-
-        self.run(start())
-
-    def drop_link(self) -> None:
-        async def stop() -> None:
-            if self._task:
-                self._task.cancel()
-            await self.agent.close()
-
-        self.run(stop())
-
-    def close(self) -> None:
-        self.drop_link()
-        self.loop.call_soon_threadsafe(self.loop.stop)
-        self.thread.join(5)
 
 
 @pytest.fixture

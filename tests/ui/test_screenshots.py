@@ -26,7 +26,7 @@ def test_the_screenshot_script_writes_the_screens_it_promises(tmp_path: Path) ->
     )
     assert done.returncode == 0, done.stdout + done.stderr
     sizes = {p.name: p.stat().st_size for p in tmp_path.glob("*.png")}
-    assert set(sizes) == {"login.png", "parcels.png", "new-delivery.png"}, sizes
+    assert set(sizes) == {"login.png", "parcels.png", "new-delivery.png", "fleet.png"}, sizes
     assert all(2_000 < size <= 300_000 for size in sizes.values()), sizes
     # The same names are what the docs embed.
     embedded = (REPO / "docs" / "operator-guide.md").read_text()

@@ -2,8 +2,10 @@
 
 import type {
   DeliveryCreate,
+  FleetVehicle,
   GeoPoint,
   OperatorAction,
+  OpsStatusUpdate,
   PageZoneOut,
   RoutePlanIn,
   ZoneImportOut,
@@ -25,6 +27,7 @@ import type {
   StartOut,
   UiConfig,
   User,
+  Vehicle,
 } from "./types";
 
 export const endpoints = {
@@ -39,6 +42,11 @@ export const endpoints = {
   cancelParcel: (api: Api, id: number) => api.post<Parcel>(`/api/parcels/${id}/cancel`),
 
   vehicles: (api: Api) => api.get<PageVehicleOut>("/api/vehicles", { limit: 500 }),
+  /** Every vehicle with its operational status, battery and current delivery (with its progress). */
+  fleet: (api: Api) => api.get<FleetVehicle[]>("/api/fleet"),
+  /** Admin only: into maintenance (a reason is required) or back to available. */
+  setOpsStatus: (api: Api, vehicleId: number, body: OpsStatusUpdate) =>
+    api.request<Vehicle>("PUT", `/api/vehicles/${vehicleId}/ops-status`, body),
 
   deliveries: (api: Api, query: Query) => api.get<PageDeliverySummary>("/api/deliveries", query),
   delivery: (api: Api, id: number) => api.get<DeliveryDetail>(`/api/deliveries/${id}`),

@@ -1,6 +1,8 @@
 /**
  * Live map: every vehicle with heading, state colour and trail, each active route
  * with its numbered points and home pad, and a panel per vehicle beside the map.
+ * Opened on one vehicle (`#/live?vehicle=ID`, as the fleet screen does), the map centres
+ * on it and highlights it and its panel.
  */
 
 import L from "leaflet";
@@ -14,6 +16,9 @@ import { RouteLayer } from "../ui/routeLayer";
 import { VehicleLayer } from "../ui/vehicleLayer";
 import { VehiclePanel } from "../ui/vehiclePanel";
 
+/** The zoom a vehicle in focus is shown at, at least. */
+const FOCUS_ZOOM = 18;
+
 export class LiveScreen implements Screen {
   readonly el: HTMLElement;
   private readonly mapEl = h("div", { class: "map", role: "application", "aria-label": "Live map" });
@@ -24,10 +29,18 @@ export class LiveScreen implements Screen {
   private readonly panels = new Map<number, VehiclePanel>();
   private readonly routes = new Map<number, RouteLayer>();
   private readonly deliveries = new Map<number, Delivery | null>();
-  private fitted = false;
+  private fitted: boolean;
+  /** The vehicle in focus not yet centred on its live position (it has none yet). */
+  private centreOn: number | null;
+  private selected: number | null = null;
   private readonly unsubscribe: (() => void)[] = [];
 
-  constructor(private readonly ctx: AppContext) {
+  constructor(
+    private readonly ctx: AppContext,
+    private readonly focus: number | null = null,
+  ) {
+    this.fitted = focus !== null;
+    this.centreOn = focus;
     this.el = h(
       "div",
       { class: "split" },
@@ -45,15 +58,21 @@ export class LiveScreen implements Screen {
       (id) => this.ctx.vehicles.name(id),
       (id) => this.select(id),
     );
+    this.map.once("dragstart", () => {
+      this.centreOn = null; // the operator moves the map: no jump to a late first position
+    });
     this.syncPanels();
     this.vehicles.updateAll();
+    if (this.focus !== null) this.select(this.focus, false);
     this.refresh(new Set(this.ctx.store.vehicles.keys()));
+    this.centreFocus();
     this.unsubscribe.push(
       this.ctx.store.addListener({ vehicles: (ids) => this.refresh(ids) }),
       this.ctx.vehicles.onChange(() => {
         for (const p of this.panels.values()) p.setName(this.ctx.vehicles.name(p.vehicleId));
         this.syncPanels();
         this.refresh(new Set(this.panels.keys()));
+        this.centreFocus();
       }),
     );
   }
@@ -79,6 +98,7 @@ export class LiveScreen implements Screen {
       const vehicle = this.ctx.vehicles.get(id);
       panel?.update(v, { destination: delivery?.points.at(-1) ?? null, home: vehicle?.home ?? null });
     }
+    if (this.centreOn !== null && ids.has(this.centreOn)) this.centreFocus();
     this.fit();
     this.syncRoutes();
   }
@@ -92,6 +112,20 @@ export class LiveScreen implements Screen {
     if (!points.length) return;
     this.map.fitBounds(L.latLngBounds(points), { maxZoom: 18, padding: [80, 80] });
     this.fitted = true;
+  }
+
+  /** Centre on the vehicle in focus: its live position, else (until it has one) its home pad. */
+  private centreFocus(): void {
+    if (this.centreOn === null || !this.map) return;
+    const zoom = Math.max(this.map.getZoom(), FOCUS_ZOOM);
+    const pos = this.vehicles?.position(this.centreOn);
+    if (pos) {
+      this.map.setView(pos, zoom, { animate: false });
+      this.centreOn = null;
+      return;
+    }
+    const home = this.ctx.vehicles.get(this.centreOn)?.home;
+    if (home) this.map.setView([home.lat, home.lon], zoom, { animate: false });
   }
 
   /** The delivery's route, fetched once; null while loading or when it cannot be read. */
@@ -136,7 +170,9 @@ export class LiveScreen implements Screen {
     let changed = false;
     for (const id of ids) {
       if (this.panels.has(id)) continue;
-      this.panels.set(id, new VehiclePanel(id, this.ctx.vehicles.name(id), this.ctx.store, (vid) => this.select(vid)));
+      const panel = new VehiclePanel(id, this.ctx.vehicles.name(id), this.ctx.store, (vid) => this.select(vid));
+      panel.setSelected(id === this.selected);
+      this.panels.set(id, panel);
       changed = true;
     }
     if (!changed && this.list.childElementCount) return;
@@ -149,9 +185,12 @@ export class LiveScreen implements Screen {
     );
   }
 
-  private select(id: number): void {
+  private select(id: number, pan = true): void {
+    this.selected = id;
     for (const p of this.panels.values()) p.setSelected(p.vehicleId === id);
-    const pos = this.vehicles?.position(id);
+    this.vehicles?.setFocused(id);
+    this.panels.get(id)?.el.scrollIntoView({ block: "nearest" });
+    const pos = pan ? this.vehicles?.position(id) : null;
     if (pos) this.map?.panTo(pos);
     const v = this.ctx.store.vehicles.get(id);
     const deliveryId = v?.telemetry?.delivery_id ?? v?.presence?.delivery_id ?? null;

@@ -1,7 +1,7 @@
 /**
  * Vehicles on a Leaflet map: an arrow turned to the heading and coloured by agent
  * state, greyed when stale, with its trail and, during landing, the agent's current
- * estimate of the marker position.
+ * estimate of the marker position. One vehicle may be highlighted (the one in focus).
  */
 
 import L from "leaflet";
@@ -42,6 +42,7 @@ export class VehicleLayer {
   private readonly group = L.layerGroup();
   private readonly trailsDue = new Set<number>();
   private readonly trailTimer: ReturnType<typeof setInterval>;
+  private focused: number | null = null;
 
   constructor(
     map: L.Map,
@@ -66,6 +67,13 @@ export class VehicleLayer {
 
   updateAll(): void {
     this.update(this.store.vehicles.keys());
+  }
+
+  /** Highlight this vehicle (null: none). */
+  setFocused(id: number | null): void {
+    const before = this.focused;
+    this.focused = id;
+    this.update([before, id].filter((v): v is number => v !== null));
   }
 
   position(id: number): L.LatLng | null {
@@ -124,7 +132,8 @@ export class VehicleLayer {
       d.marker.setLatLng(pos);
     }
     const stale = this.store.isStale(v);
-    const classes = `veh-icon s-${stateGroup(t.state)}${stale ? " stale" : ""}`;
+    const focused = v.id === this.focused ? " focused" : "";
+    const classes = `veh-icon s-${stateGroup(t.state)}${stale ? " stale" : ""}${focused}`;
     const el = d.marker.getElement();
     if (el && classes !== d.classes) {
       el.className = `${classes} leaflet-marker-icon leaflet-interactive`;
