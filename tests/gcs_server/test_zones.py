@@ -84,14 +84,24 @@ async def test_listing_filters_by_kind_and_active_window(gcs: Gcs) -> None:
     assert [z["name"] for z in later["items"]] == ["hospital helipad"]
 
 
-async def test_bad_outlines_are_422_naming_the_problem_and_store_nothing(gcs: Gcs) -> None:
+def refused_bodies() -> dict[str, dict[str, Any]]:
+    """Zones the GCS refuses, each by a phrase of its 422."""
     bowtie = [SQUARE[0], SQUARE[2], SQUARE[1], SQUARE[3]]
-    cases = {
+    return {
         "Self-intersection": zone_body(geometry={"type": "polygon", "vertices": bowtie}),
         "must be below ceiling_amsl_m": zone_body(floor_amsl_m=120.0, ceiling_amsl_m=60.0),
         "greater than 0": zone_body(
             geometry={"type": "circle", "center": SQUARE[0], "radius_m": 0}
         ),
+        "active_from must be before": zone_body(
+            active_from="2030-01-02T00:00:00Z", active_until="2030-01-01T00:00:00Z"
+        ),
+    }
+
+
+async def test_bad_outlines_are_422_naming_the_problem_and_store_nothing(gcs: Gcs) -> None:
+    cases = {
+        **refused_bodies(),
         "at most 500 are allowed": zone_body(
             geometry={
                 "type": "polygon",
@@ -105,14 +115,47 @@ async def test_bad_outlines_are_422_naming_the_problem_and_store_nothing(gcs: Gc
         "at least 3 distinct": zone_body(
             geometry={"type": "polygon", "vertices": [SQUARE[0], SQUARE[1], SQUARE[0]]}
         ),
-        "active_from must be before": zone_body(
-            active_from="2030-01-02T00:00:00Z", active_until="2030-01-01T00:00:00Z"
-        ),
     }
     for needle, body in cases.items():
         answer = expect(await gcs.operator.post("/api/zones", json=body), 422)
         assert needle in answer["detail"], (needle, answer["detail"])
     assert expect(await gcs.viewer.get("/api/zones"), 200)["total"] == 0
+
+
+async def test_a_refused_change_is_4xx_and_changes_nothing(gcs: Gcs) -> None:
+    created = expect(await gcs.operator.post("/api/zones", json=zone_body()), 201)
+    url = f"/api/zones/{created['id']}"
+    for needle, body in refused_bodies().items():
+        answer = expect(await gcs.operator.put(url, json=body), 422)
+        assert needle in answer["detail"], (needle, answer["detail"])
+    assert (await gcs.viewer.put(url, json=zone_body(name="renamed"))).status_code == 403
+    assert (await gcs.operator.put("/api/zones/999999", json=zone_body())).status_code == 404
+    assert expect(await gcs.viewer.get(url), 200) == created
+    audit = expect(
+        await gcs.admin.get(
+            "/api/audit", params={"entity_type": "zone", "entity_id": str(created["id"])}
+        ),
+        200,
+    )
+    assert [e["action"] for e in audit["items"]] == ["zone.create"]
+
+    moved = [{**SQUARE[0], "lat": SQUARE[0]["lat"] - 0.0001}, *SQUARE[1:]]
+    window = {"active_from": "2030-05-01T10:00:00Z", "active_until": "2030-05-01T12:00:00Z"}
+    changed = expect(
+        await gcs.admin.put(
+            url,
+            json=zone_body(
+                reason="open day",
+                ceiling_amsl_m=150.0,
+                geometry={"type": "polygon", "vertices": moved},
+                **window,
+            ),
+        ),
+        200,
+    )
+    assert changed["ceiling_amsl_m"] == 150.0 and changed["reason"] == "open day"
+    assert changed["geometry"]["vertices"] == moved
+    assert changed["active_from"].startswith("2030-05-01T10:00:00")
 
 
 def _fenced_plan() -> dict[str, Any]:

@@ -1,11 +1,12 @@
 """How the browser tests drive the UI, as an operator would: log in, click the map at
-a position (found with the pointer's coordinate readout), press and hold a button."""
+a position (found with the pointer's coordinate readout), drag a marker, press and hold a
+button."""
 
 from __future__ import annotations
 
 import re
 
-from playwright.sync_api import Page, expect
+from playwright.sync_api import Locator, Page, expect
 
 from tests.ui.sync_gcs import PASSWORDS
 
@@ -29,9 +30,9 @@ def pointer_latlon(page: Page, x: float, y: float) -> tuple[float, float]:
     return float(m[1]) * (1 if m[2] == "N" else -1), float(m[3]) * (1 if m[4] == "E" else -1)
 
 
-def click_map_at(page: Page, lat: float, lon: float, map_name: str = "Route map") -> None:
-    """Click the map where (lat, lon) is drawn: two readout probes give the pixel scale
-    (linear over a few hundred metres), then one click."""
+def map_xy(page: Page, lat: float, lon: float, map_name: str = "Route map") -> tuple[float, float]:
+    """The pixel where (lat, lon) is drawn: two readout probes give the pixel scale (linear
+    over a few hundred metres)."""
     box = page.get_by_role("application", name=re.compile(map_name)).bounding_box()
     assert box
     x0, y0 = box["x"] + box["width"] * 0.3, box["y"] + box["height"] * 0.3
@@ -40,7 +41,22 @@ def click_map_at(page: Page, lat: float, lon: float, map_name: str = "Route map"
     lat1, lon1 = pointer_latlon(page, x1, y1)
     x = x0 + (lon - lon0) / (lon1 - lon0) * (x1 - x0)
     y = y0 + (lat - lat0) / (lat1 - lat0) * (y1 - y0)
-    page.mouse.click(x, y)
+    return x, y
+
+
+def click_map_at(page: Page, lat: float, lon: float, map_name: str = "Route map") -> None:
+    """Click the map where (lat, lon) is drawn."""
+    page.mouse.click(*map_xy(page, lat, lon, map_name))
+
+
+def drag_to(page: Page, handle: Locator, x: float, y: float) -> None:
+    """Drag ``handle`` (a draggable map marker) with the mouse and drop it at pixel (x, y)."""
+    box = handle.bounding_box()
+    assert box
+    page.mouse.move(box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
+    page.mouse.down()
+    page.mouse.move(x, y, steps=8)
+    page.mouse.up()
 
 
 def hold_press(page: Page, name: str, seconds: float = 1.8) -> None:

@@ -65,6 +65,9 @@ export const endpoints = {
 
   zones: (api: Api) => api.get<PageZoneOut>("/api/zones", { limit: 500 }),
   createZone: (api: Api, body: ZoneIn) => api.post<ZoneOut>("/api/zones", body),
+  /** Replace every field of a stored zone (operators and admins). */
+  updateZone: (api: Api, id: number, body: ZoneIn) => api.request<ZoneOut>("PUT", `/api/zones/${id}`, body),
+  deleteZone: (api: Api, id: number) => api.request<void>("DELETE", `/api/zones/${id}`),
   /** A QGroundControl .plan's fence stored as zones; its mission, if any, comes back as points. */
   importFence: (api: Api, document: unknown) => api.post<ZoneImportOut>("/api/zones/import/plan", document),
   fencePlan: "/api/zones/export/plan",

@@ -4,7 +4,8 @@
  * GeoJSON line (read by the GCS), and see
  * legs, distance, flight time and battery against the vehicle's limits before saving.
  * Zones and obstacles lie under the route; a leg the GCS finds in one is drawn red,
- * "Plan around" asks the GCS for the shortest route clear of them (ui/zonePanel draws zones).
+ * "Plan around" asks the GCS for the shortest route clear of them (ui/zonePanel draws, edits
+ * and deletes zones; the route is checked again after each change).
  */
 
 import L from "leaflet";
@@ -174,7 +175,12 @@ export class NewDeliveryScreen implements Screen {
   mounted(): void {
     this.map = createBaseMap(this.mapEl, this.ctx.config);
     this.zoneLayer = new ZoneLayer(this.map);
-    this.zonePanel = new ZonePanel(this.ctx, this.zoneLayer, (points) => this.edit(() => points));
+    this.zonePanel = new ZonePanel(
+      this.ctx,
+      this.zoneLayer,
+      (points) => this.edit(() => points),
+      () => this.scheduleCheck(), // an edited or deleted zone changes what the route meets
+    );
     setChildren(this.zoneSlot, this.zonePanel.el);
     void this.zonePanel.load().then(() => this.scheduleCheck());
     this.layer.addTo(this.map);
@@ -251,7 +257,7 @@ export class NewDeliveryScreen implements Screen {
   }
 
   private onMapClick(e: L.LeafletMouseEvent): void {
-    if (!this.ctx.canAct || this.zonePanel?.click(e.latlng)) return;
+    if (this.zonePanel?.click(e.latlng) || !this.ctx.canAct) return;
     const p: GeoPoint = { lat: e.latlng.lat, lon: e.latlng.lng, alt_amsl: this.newAltitude() };
     const index = e.originalEvent.shiftKey ? insertionIndex(this.route, p.lat, p.lon) : this.route.length;
     this.edit((r) => addPoint(r, p, index, this.limits.maxPoints));
