@@ -1,11 +1,15 @@
-"""GCS fan-out benchmark: ``python benchmarks/fanout_bench.py [--agents 100 --rate-hz 10 --subscribers 20]``.
+"""GCS fan-out benchmark: ``python benchmarks/fanout_bench.py [--agents 500 --rate-hz 10 --subscribers 20]``.
 
 Real ``skydrop-gcs serve`` processes on a temp SQLite database; ``--agents``
 lightweight fake agents (one OS process, each agent its own WebSocket speaking
 ``skydrop_contracts.link``: token, hello, telemetry at ``--rate-hz``) and
 ``--subscribers`` browser sockets on ``/api/live`` (another OS process). The
-latency of a telemetry message is the subscriber's receive time minus the
-agent's ``Telemetry.ts`` (one machine, one clock). Target: p99 < 100 ms.
+latency of a vehicle update is the subscriber's receive time minus the agent's
+``Telemetry.ts`` (one machine, one clock). Each sample sent in the measured
+window is, for each subscriber, *delivered*, *superseded* (not delivered, but a
+newer sample of the same vehicle was) or *lost* (neither); a sample older than
+one the subscriber already had is *stale*. Target: p99 ≤ 50 ms, none lost, none
+stale, no subscriber cut off.
 
 * ``inprocess``: one GCS process with the in-process hub.
 * ``redis``: two GCS processes on one Redis; agents connect to the first,
@@ -56,9 +60,13 @@ from skydrop_contracts.link import AGENT_LINK_PATH, PROTOCOL_VERSION, Hello, Tel
 from skydrop_contracts.live import LIVE_PATH  # noqa: E402
 from tests.support.services import free_port, tcp_reachable  # noqa: E402
 
-TARGET_P99_MS = 100.0
-#: The agent's send time inside a live telemetry message (the agent frame is embedded as sent).
-TELEMETRY_TS = re.compile(rb'"telemetry":\{"id":"[0-9a-f]{32}","ts":"([^"]+)"')
+TARGET_P99_MS = 50.0
+#: Vehicle, the agent's send time and seq inside a live telemetry message (the agent frame is
+#: embedded as sent).
+TELEMETRY_SAMPLE = re.compile(
+    rb'"vehicle_id":(\d+),"received_at":"[^"]+","telemetry":'
+    rb'\{"id":"[0-9a-f]{32}","ts":"([^"]+)","type":"telemetry","seq":(\d+)'
+)
 DROPPED_COUNT = re.compile(rb'"type":"dropped","count":(\d+)')
 PASSWORD = "fanout-bench-password"
 
@@ -70,6 +78,7 @@ class Plan:
     subscribers: int
     warmup_s: float
     seconds: float
+    frame_hz: float
 
 
 # --------------------------------------------------------------------------- the GCS
@@ -102,7 +111,7 @@ def prepare_database(url: str, agents: int) -> tuple[str, list[str]]:
 
 
 def start_gcs(
-    url: str, folder: Path, name: str, redis: tuple[str, str] | None
+    url: str, folder: Path, name: str, redis: tuple[str, str] | None, frame_hz: float
 ) -> tuple[subprocess.Popen[bytes], str]:
     port = free_port()
     env = {
@@ -113,6 +122,7 @@ def start_gcs(
         "SKYDROP_ARGON2_MEMORY_KIB": "1024",
         "SKYDROP_REDIS_URL": redis[0] if redis else "",
         "SKYDROP_REDIS_PREFIX": redis[1] if redis else "skydrop:",
+        "SKYDROP_LIVE_FRAME_HZ": str(frame_hz),
     }
     argv = [sys.executable, "-m", "gcs_server.cli", "--database-url", url, "--data-dir", str(folder / name),
             "serve", "--port", str(port)]  # fmt: skip
@@ -158,7 +168,7 @@ async def started(ready: Any, go: Any, start_at: Any) -> float:
 async def _agents(
     address: str, tokens: list[str], plan: Plan, ready: Any, go: Any, start_at: Any, out: Any
 ) -> None:
-    sockets = []
+    sockets, vehicle_ids = [], []
     for token in tokens:
         ws = await connect(
             f"ws://{address}{AGENT_LINK_PATH}",
@@ -170,13 +180,16 @@ async def _agents(
                 protocol_version=PROTOCOL_VERSION, agent_version="bench", state=AgentState.IDLE
             ).model_dump_json()
         )
-        assert json.loads(await ws.recv())["type"] == "welcome"
+        welcome = json.loads(await ws.recv())
+        assert welcome["type"] == "welcome"
+        vehicle_ids.append(int(welcome["vehicle_id"]))
         sockets.append(ws)
     t0 = await started(ready, go, start_at)
     window = (t0 + plan.warmup_s, t0 + plan.warmup_s + plan.seconds)
     period = 1.0 / plan.rate_hz
 
-    async def fly(index: int, ws: Any) -> int:
+    async def fly(index: int, ws: Any) -> tuple[int, int, int]:
+        """(vehicle id, first and last seq sent in the window; none: first > last)."""
         # One real Telemetry message as a template; each send fills in id, ts and seq (the GCS
         # validates every frame in full), so the load costs little CPU of its own.
         template = Telemetry(
@@ -185,7 +198,7 @@ async def _agents(
             alt_amsl_m=100.0, battery_pct=80.0, flight_mode="MISSION",
         ).model_dump_json()  # fmt: skip
         head, tail = template.split('"seq":0', 1)
-        sent, seq = 0, 0
+        first, last, seq = 0, -1, 0
         next_at = t0 + period * index / len(sockets)  # phases spread over one period
         while next_at < window[1]:
             await asyncio.sleep(max(0.0, next_at - time.time()))
@@ -195,11 +208,12 @@ async def _agents(
                 '"1970-01-01T00:00:00Z"', f'"{now.isoformat()}"', 1
             )
             await ws.send(f'{frame}"seq":{seq}{tail}')
-            sent += window[0] <= now.timestamp() < window[1]
+            if window[0] <= now.timestamp() < window[1]:
+                first, last = (first or seq), seq
             next_at += period
-        return sent
+        return vehicle_ids[index], first or last + 1, last
 
-    out.put(sum(await asyncio.gather(*(fly(i, ws) for i, ws in enumerate(sockets)))))
+    out.put(await asyncio.gather(*(fly(i, ws) for i, ws in enumerate(sockets))))
     await asyncio.sleep(1.5)
     for ws in sockets:
         await ws.close()
@@ -210,6 +224,8 @@ async def _browsers(
 ) -> None:
     latencies: list[float] = []
     dropped = closed = 0
+    #: Per subscriber and vehicle: samples of the window received, the newest seq, stale samples.
+    counts: list[dict[int, list[int]]] = [{} for _ in range(plan.subscribers)]
     sockets = [
         await connect(f"ws://{address}{LIVE_PATH}?token={token}", max_size=None, ping_interval=None)
         for _ in range(plan.subscribers)
@@ -219,7 +235,7 @@ async def _browsers(
     t0 = await started(ready, go, start_at)
     window = (t0 + plan.warmup_s, t0 + plan.warmup_s + plan.seconds)
 
-    async def listen(ws: Any) -> None:
+    async def listen(ws: Any, mine: dict[int, list[int]]) -> None:
         nonlocal dropped, closed
         frames = 0
         while time.time() < window[1] + 1.0:
@@ -232,24 +248,50 @@ async def _browsers(
                 closed += 1  # e.g. cut off by the GCS as too slow (1013)
                 return
             now = time.time()
-            # A regex over the frame instead of decoding 1000 messages a second per browser:
-            # the probe must cost less than what it measures. Every 50th frame is decoded in
-            # full to check the regex finds exactly the telemetry there is.
-            stamps = TELEMETRY_TS.findall(raw)
+            # A regex over the frame instead of decoding every message: the probe must cost
+            # less than what it measures. Every 50th frame is decoded in full to check the
+            # regex finds exactly the telemetry there is.
+            samples = TELEMETRY_SAMPLE.findall(raw)
             frames += 1
             if frames % 50 == 0:
                 decoded = json.loads(raw)
-                assert len(stamps) == sum(1 for m in decoded if m["type"] == "telemetry")
-            for stamp in stamps:
+                assert len(samples) == sum(1 for m in decoded if m["type"] == "telemetry")
+            for vehicle, stamp, seq_text in samples:
+                seq = int(seq_text)
+                entry = mine.get(int(vehicle))
+                if entry is None:
+                    entry = mine[int(vehicle)] = [0, 0, 0]
+                if seq <= entry[1]:
+                    entry[2] += 1  # older than what this subscriber already had
+                    continue
+                entry[1] = seq
                 sent = datetime.fromisoformat(stamp.decode()).timestamp()
                 if window[0] <= sent < window[1]:
+                    entry[0] += 1
                     latencies.append((now - sent) * 1000.0)
             dropped += sum(int(count) for count in DROPPED_COUNT.findall(raw))
 
-    await asyncio.gather(*(listen(ws) for ws in sockets))
-    out.put((np.asarray(latencies, dtype=np.float64).tobytes(), dropped, closed))
+    await asyncio.gather(*(listen(ws, mine) for ws, mine in zip(sockets, counts, strict=True)))
+    out.put((np.asarray(latencies, dtype=np.float64).tobytes(), dropped, closed, counts))
     for ws in sockets:
         await ws.close()
+
+
+def account(sent: list[tuple[int, int, int]], counts: list[dict[int, list[int]]]) -> dict[str, int]:
+    """Each window sample, per subscriber: delivered, superseded (a newer one of its vehicle
+    was delivered) or lost; and the stale samples (older than one already delivered)."""
+    totals = {"expected": 0, "delivered": 0, "superseded": 0, "lost": 0, "stale": 0}
+    for mine in counts:
+        for vehicle_id, first, last in sent:
+            delivered, newest, stale = mine.get(vehicle_id, (0, 0, 0))
+            in_window = last - first + 1
+            lost = max(0, last - max(newest, first - 1))
+            totals["expected"] += in_window
+            totals["delivered"] += delivered
+            totals["lost"] += lost
+            totals["superseded"] += in_window - delivered - lost
+            totals["stale"] += stale
+    return totals
 
 
 def agents_worker(*args: Any) -> None:
@@ -277,9 +319,9 @@ def run(hub: str, plan: Plan, redis_url: str) -> dict[str, Any]:
         url = f"sqlite:///{folder / 'gcs.sqlite3'}"
         username, tokens = prepare_database(url, plan.agents)
         redis = (redis_url, f"fanout-bench-{uuid.uuid4().hex[:8]}:") if hub == "redis" else None
-        processes = [start_gcs(url, folder, "gcs-a", redis)]
+        processes = [start_gcs(url, folder, "gcs-a", redis, plan.frame_hz)]
         if hub == "redis":
-            processes.append(start_gcs(url, folder, "gcs-b", redis))
+            processes.append(start_gcs(url, folder, "gcs-b", redis, plan.frame_hz))
         agent_address, browser_address = processes[0][1], processes[-1][1]
         context = mp.get_context("spawn")
         start_at = context.Value("d", 0.0)
@@ -309,8 +351,8 @@ def run(hub: str, plan: Plan, redis_url: str) -> dict[str, Any]:
                     flush=True,
                 )
                 time.sleep(min(5.0, max(0.1, total + 0.5 - elapsed)))
-            sent = int(agents_out.get(timeout=120))
-            raw, dropped, closed = browsers_out.get(timeout=120)
+            sent = agents_out.get(timeout=120)
+            raw, dropped, closed, counts = browsers_out.get(timeout=120)
             span_s = total + 0.5
             busy, steal, ticks = (b - a for a, b in zip(machine0, machine_ticks(), strict=True))
             gcs_cpu = (
@@ -328,7 +370,8 @@ def run(hub: str, plan: Plan, redis_url: str) -> dict[str, Any]:
                 process.terminate()
                 process.wait(timeout=15)
     latencies = np.frombuffer(raw, dtype=np.float64)
-    expected = sent * plan.subscribers
+    totals = account(sent, counts)
+    expected = totals["expected"]
 
     def pct(q: float) -> float | None:
         return round(float(np.percentile(latencies, q)), 2) if latencies.size else None
@@ -336,11 +379,11 @@ def run(hub: str, plan: Plan, redis_url: str) -> dict[str, Any]:
     return {
         "hub": hub,
         "gcs_processes": len(processes),
-        "sent": sent,
-        "expected": expected,
-        "received": int(latencies.size),
-        "delivered_pct": round(100.0 * latencies.size / expected, 2) if expected else 0.0,
-        "dropped": int(dropped),
+        "sent": sum(last - first + 1 for _, first, last in sent),
+        **totals,
+        "delivered_pct": round(100.0 * totals["delivered"] / expected, 2) if expected else 0.0,
+        # What the GCS told lagging subscribers it superseded (``dropped`` messages).
+        "dropped_reported": int(dropped),
         "subscribers_cut_off": int(closed),
         "p50_ms": pct(50),
         "p90_ms": pct(90),
@@ -361,7 +404,7 @@ def redis_reachable(url: str) -> bool:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--agents", type=int, default=100)
+    parser.add_argument("--agents", type=int, default=500)
     parser.add_argument(
         "--rate-hz", type=float, default=10.0, help="telemetry per agent per second"
     )
@@ -369,16 +412,22 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seconds", type=float, default=20.0, help="measured seconds")
     parser.add_argument("--warmup", type=float, default=3.0, help="seconds before measuring")
     parser.add_argument(
+        "--frame-hz", type=float, default=30.0, help="the GCS's SKYDROP_LIVE_FRAME_HZ"
+    )
+    parser.add_argument(
         "--hubs", default="inprocess,redis", help="comma-separated: inprocess, redis"
     )
     parser.add_argument(
         "--redis-url", default=os.environ.get("SKYDROP_TEST_REDIS_URL", "redis://127.0.0.1:6379/0")
     )
     args = parser.parse_args(argv)
-    plan = Plan(args.agents, args.rate_hz, args.subscribers, args.warmup, args.seconds)
+    plan = Plan(
+        args.agents, args.rate_hz, args.subscribers, args.warmup, args.seconds, args.frame_hz
+    )
     load = os.getloadavg()[0]
     print(f"fan-out: {plan.agents} agents × {plan.rate_hz:g} Hz → {plan.subscribers} browsers, "
-          f"{plan.seconds:g} s measured (load average {load:.1f} on {os.cpu_count()} cores)", file=sys.stderr)  # fmt: skip
+          f"{plan.seconds:g} s measured, frames at {plan.frame_hz:g} Hz "
+          f"(load average {load:.1f} on {os.cpu_count()} cores)", file=sys.stderr)  # fmt: skip
     results: dict[str, Any] = {}
     for hub in [h.strip() for h in args.hubs.split(",") if h.strip()]:
         if hub == "redis" and not redis_reachable(args.redis_url):
@@ -386,23 +435,34 @@ def main(argv: list[str] | None = None) -> int:
             results[hub] = {"hub": hub, "skipped": "Redis not reachable"}
             continue
         results[hub] = run(hub, plan, args.redis_url)
-    header = f"{'hub':<10}{'GCS':>4}{'sent':>8}{'deliv %':>9}{'drop':>6}{'p50 ms':>9}{'p90 ms':>9}{'p99 ms':>9}{'max ms':>9}{'CPU %':>7}"
+    header = (f"{'hub':<10}{'GCS':>4}{'sent':>8}{'deliv %':>9}{'supers.':>9}{'lost':>6}{'stale':>6}"
+              f"{'p50 ms':>9}{'p90 ms':>9}{'p99 ms':>9}{'max ms':>9}{'CPU %':>7}")  # fmt: skip
     print(header)
     print("-" * len(header))
     for r in results.values():
         if "skipped" in r:
             print(f"{r['hub']:<10}  skipped: {r['skipped']}")
             continue
-        print(f"{r['hub']:<10}{r['gcs_processes']:>4}{r['sent']:>8}{r['delivered_pct']:>9.2f}{r['dropped']:>6}"
-              f"{r['p50_ms']:>9.1f}{r['p90_ms']:>9.1f}{r['p99_ms']:>9.1f}{r['max_ms']:>9.1f}{r['gcs_cpu_pct']:>7.1f}")  # fmt: skip
+        if r["p99_ms"] is None:
+            print(f"{r['hub']:<10}  nothing received")
+            continue
+        print(f"{r['hub']:<10}{r['gcs_processes']:>4}{r['sent']:>8}{r['delivered_pct']:>9.2f}{r['superseded']:>9}"
+              f"{r['lost']:>6}{r['stale']:>6}{r['p50_ms']:>9.1f}{r['p90_ms']:>9.1f}{r['p99_ms']:>9.1f}"
+              f"{r['max_ms']:>9.1f}{r['gcs_cpu_pct']:>7.1f}")  # fmt: skip
     measured = [r for r in results.values() if "p99_ms" in r]
     passed = bool(measured) and all(
-        r["p99_ms"] is not None and r["p99_ms"] < TARGET_P99_MS for r in measured
+        r["p99_ms"] is not None
+        and r["p99_ms"] <= TARGET_P99_MS
+        and r["lost"] == r["stale"] == r["subscribers_cut_off"] == 0
+        for r in measured
     )
-    print(f"target p99 < {TARGET_P99_MS:g} ms: {'met' if passed else 'NOT met'}")
+    print(
+        f"target p99 ≤ {TARGET_P99_MS:g} ms, none lost or stale: {'met' if passed else 'NOT met'}"
+    )
     print(json.dumps({"benchmark": "fanout", "agents": plan.agents, "rate_hz": plan.rate_hz,
-                      "subscribers": plan.subscribers, "seconds": plan.seconds, "load_average": round(load, 2),
-                      "target_p99_ms": TARGET_P99_MS, "target_met": passed, "results": results}))  # fmt: skip
+                      "subscribers": plan.subscribers, "seconds": plan.seconds, "frame_hz": plan.frame_hz,
+                      "load_average": round(load, 2), "target_p99_ms": TARGET_P99_MS, "target_met": passed,
+                      "results": results}))  # fmt: skip
     return 0
 
 

@@ -235,6 +235,13 @@ class Settings(BaseSettings):
     telemetry_offline_s: float = Field(
         default=15.0, gt=0.0, le=3600.0, description="a vehicle silent for longer is offline, s"
     )
+    live_frame_hz: float = Field(
+        default=30.0,
+        ge=1.0,
+        le=100.0,
+        description="how often each GCS process sends its live news to browsers: one frame a tick with "
+        "each changed vehicle's latest telemetry and every other message, Hz",
+    )
 
     # --- browser UI
     map_tile_url: str = Field(

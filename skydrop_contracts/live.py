@@ -1,20 +1,25 @@
 """Live messages: what the GCS pushes to browsers over its live WebSocket (``LIVE_PATH``).
 
 Framing. Every text frame the GCS sends is a JSON **array** of one or more
-``LiveMessage`` objects, in the order they happened. An idle GCS sends arrays
-of one; under load it merges what queued up while the previous frame was being
-written (no added delay, far fewer frames). ``LIVE_FRAME`` parses one frame.
+``LiveMessage`` objects, in the order they happened. Each GCS process sends
+its news once a tick (``SKYDROP_LIVE_FRAME_HZ``, 30 Hz by default), so a
+browser gets about one frame per tick of each process with news, at most one
+every 10 ms; an idle stream sends nothing, and news after a quiet spell goes
+at once. ``LIVE_FRAME`` parses one frame.
 
 The first frame after connecting holds one ``state`` message: every known
 vehicle's presence and its latest telemetry, so a fresh page draws at once.
-After it come ``telemetry`` (full rate, as received from the agent),
-``presence`` (on every change of status and about once a second while the
-link is up, with link health), ``event``, ``command``, ``delivery`` and
-``snapshot`` messages. A browser that reads too slowly gets only the newest
-telemetry of each vehicle (older samples are superseded, never other
-messages) and is told how many it missed with ``dropped``; if other messages
-pile up the GCS closes the socket with code 1013 and the browser reconnects
-and gets a fresh ``state``. Frames go out at most every 20 ms or so.
+After it come ``telemetry``, ``presence`` (on every change of status and about
+once a second while the link is up, with link health), ``event``, ``command``,
+``delivery`` and ``snapshot`` messages. Telemetry is coalesced: a frame holds
+at most one ``telemetry`` per vehicle, its newest sample since the previous
+frame, at the place of that sample; a sample superseded by a newer one of the
+same vehicle is the only thing ever left out, and a browser never gets a sample
+older than one it already has. Every other message arrives, once, in order. A
+browser that reads too slowly gets its waiting frames merged the same way and
+is told how many samples that superseded with ``dropped``; if messages other
+than telemetry pile up the GCS closes the socket with code 1013 and the browser
+reconnects and gets a fresh ``state``.
 
 Browser → GCS: optionally one ``subscribe`` object (not an array) at any time
 to restrict the stream to some vehicles; by default a browser gets everything.
@@ -59,7 +64,7 @@ class _Live(BaseModel):
 
 
 class LiveTelemetry(_Live):
-    """One telemetry message of one vehicle, exactly as its agent sent it."""
+    """A vehicle's newest telemetry since the previous frame, exactly as its agent sent it."""
 
     type: Literal["telemetry"] = "telemetry"
     vehicle_id: int
@@ -169,7 +174,8 @@ class LiveSnapshot(_Live):
 
 
 class LiveDropped(_Live):
-    """This browser read too slowly: ``count`` telemetry messages were superseded by newer ones."""
+    """This browser read too slowly: ``count`` telemetry samples in its waiting frames were
+    superseded by newer ones of the same vehicles."""
 
     type: Literal["dropped"] = "dropped"
     count: int = Field(gt=0)

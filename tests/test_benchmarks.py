@@ -76,7 +76,9 @@ def test_fanout_bench() -> None:
         *("--hubs", "inprocess"),
     )
     hub = r["results"]["inprocess"]
-    assert hub["received"] == hub["expected"] > 0  # no subscriber missed a message
+    # Every sample reached every subscriber, or a newer one of its vehicle did; none stale.
+    assert hub["delivered"] + hub["superseded"] == hub["expected"] > 0
+    assert hub["lost"] == hub["stale"] == hub["subscribers_cut_off"] == 0
     assert hub["p50_ms"] <= hub["p99_ms"] <= hub["max_ms"]
 
 

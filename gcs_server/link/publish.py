@@ -1,11 +1,11 @@
-"""Live messages (``skydrop_contracts.live``) built from stored rows and published on the hub."""
+"""Live messages (``skydrop_contracts.live``) built from stored rows and published on the hub.
+
+They go out batched, one hub message per tick (``hub/live.py``'s ``LiveBatcher``).
+"""
 
 from __future__ import annotations
 
-import time
 from datetime import datetime
-
-import structlog
 
 from skydrop_contracts.live import (
     LiveCommand,
@@ -16,15 +16,9 @@ from skydrop_contracts.live import (
     LiveTelemetry,
 )
 
-from ..hub import topics
-from ..hub.base import Hub, HubError
-from ..hub.live import envelope
+from ..hub.base import Hub
+from ..hub.live import Item, LiveBatcher
 from ..models import CameraSnapshot, CommandRecord, Delivery, DeliveryEvent, utc_now
-
-log = structlog.get_logger(__name__)
-
-#: At most one warning per this many seconds while the hub refuses messages.
-_WARN_EVERY_S = 5.0
 
 
 def snapshot_url(snapshot_id: int) -> str:
@@ -34,20 +28,11 @@ def snapshot_url(snapshot_id: int) -> str:
 class LivePublisher:
     """Publishes to browsers; the hub being down costs live updates, never a stored fact."""
 
-    def __init__(self, hub: Hub) -> None:
-        self._hub = hub
-        self._lost = 0
-        self._warned_at = -_WARN_EVERY_S
+    def __init__(self, hub: Hub, tick_s: float) -> None:
+        self.batcher = LiveBatcher(hub, tick_s)
 
     async def _publish(self, kind: str, vehicle_id: int | None, text: str) -> None:
-        try:
-            await self._hub.publish(topics.LIVE, envelope(kind, vehicle_id, text))
-        except HubError as exc:
-            self._lost += 1
-            now = time.monotonic()
-            if now - self._warned_at >= _WARN_EVERY_S:
-                self._warned_at = now
-                log.warning("live_publish_failed", error=str(exc), lost=self._lost)
+        self.batcher.add(Item(kind, vehicle_id, text))
 
     async def publish(
         self,

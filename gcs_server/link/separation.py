@@ -40,7 +40,7 @@ from ..airspace.separation import Change, Minima, SeparationWatch, fix_of, yield
 from ..config import Settings
 from ..hub import topics
 from ..hub.base import Hub, Subscription
-from ..hub.live import open_envelope
+from ..hub.live import TELEMETRY, unpack
 from ..services import separation
 from ..services.dispatch import CommandDispatcher
 from .publish import LivePublisher
@@ -130,17 +130,18 @@ class SeparationMonitor:
     async def _follow(self, subscription: Subscription) -> None:
         async for message in subscription:
             try:
-                item = open_envelope(message.payload)
+                items = unpack(message.payload)
             except ValueError:
                 continue
-            vid = item.vehicle_id
-            if item.kind != "telemetry" or vid is None or self._registry.get(vid) is not None:
-                continue  # this process's own vehicles are observed by their sessions
-            try:
-                telemetry = LiveTelemetry.model_validate_json(item.text).telemetry
-            except ValidationError:
-                continue
-            self.observe(vid, telemetry, under_way=True)
+            for item in items:
+                vid = item.vehicle_id
+                if item.kind != TELEMETRY or vid is None or self._registry.get(vid) is not None:
+                    continue  # this process's own vehicles are observed by their sessions
+                try:
+                    telemetry = LiveTelemetry.model_validate_json(item.text).telemetry
+                except ValidationError:
+                    continue
+                self.observe(vid, telemetry, under_way=True)
 
     # ------------------------------------------------------------------ carrying out
 

@@ -45,7 +45,7 @@ class AgentLink:
         self, settings: Settings, sessions: async_sessionmaker[AsyncSession], hub: Hub
     ) -> None:
         self.hub = hub
-        publisher = LivePublisher(hub)
+        publisher = self.publisher = LivePublisher(hub, 1.0 / settings.live_frame_hz)
         recorder = TrackRecorder(sessions)
         self.registry = LinkRegistry(hub)
         self.dispatcher = LinkDispatcher(sessions, self.registry, publisher)
@@ -60,6 +60,7 @@ class AgentLink:
     async def start(self) -> None:
         await self.hub.start()
         await self.fanout.start()
+        await self.publisher.batcher.start()
         await self.separation.start()
         self._tasks = [
             asyncio.create_task(self.parts.recorder.run(), name="track-recorder"),
@@ -76,6 +77,7 @@ class AgentLink:
                 await task
         await self.separation.aclose()
         await self.parts.recorder.flush()
+        await self.publisher.batcher.aclose()
         await self.fanout.aclose()
         await self.hub.aclose()
 

@@ -76,6 +76,43 @@ describe("live store", () => {
     expect(h.store.frameWork.values()).toEqual([2]);
   });
 
+  it("takes a tick's frame: each vehicle's newest telemetry among every other message, in order", () => {
+    const h = harness();
+    const events: string[] = [];
+    h.store.addListener({ event: (e) => events.push(e.event_id) });
+    const warning = (id: string, vehicle: number) =>
+      ({
+        type: "event",
+        vehicle_id: vehicle,
+        delivery_id: null,
+        event_id: id,
+        seq: 0,
+        kind: "warning",
+        state: "enroute",
+        message: id,
+        body: {},
+        ts: "2025-01-01T00:00:00Z",
+        received_at: "2025-01-01T00:00:00Z",
+      }) as const;
+    // One frame of a lagging browser: what was superseded is counted, the rest is there.
+    h.store.ingest(
+      [
+        { type: "dropped", count: 4 },
+        warning("e1", 1),
+        tm(2, telemetry(7, 47.2)),
+        warning("e2", 2),
+        tm(1, telemetry(9, 47.1)),
+        presence(3, true),
+      ],
+      h.at(),
+    );
+    h.frame();
+    expect(h.seen).toEqual([[2, 1, 3]]);
+    expect(events).toEqual(["e1", "e2"]);
+    expect([1, 2].map((id) => h.store.vehicles.get(id)?.telemetry?.seq)).toEqual([9, 7]);
+    expect(h.store.droppedTelemetry).toBe(4);
+  });
+
   it("keeps a bounded trail without repeating a still vehicle", () => {
     const h = harness();
     for (const [seq, lat] of [

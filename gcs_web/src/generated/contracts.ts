@@ -599,7 +599,8 @@ export interface LiveDelivery {
   vehicle_id: number | null;
 }
 /**
- * This browser read too slowly: ``count`` telemetry messages were superseded by newer ones.
+ * This browser read too slowly: ``count`` telemetry samples in its waiting frames were
+ * superseded by newer ones of the same vehicles.
  */
 export interface LiveDropped {
   count: number;
@@ -636,7 +637,7 @@ export interface LiveEvent {
   vehicle_id: number;
 }
 /**
- * One telemetry message of one vehicle, exactly as its agent sent it.
+ * A vehicle's newest telemetry since the previous frame, exactly as its agent sent it.
  */
 export interface LiveTelemetry {
   /**

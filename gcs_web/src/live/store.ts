@@ -1,8 +1,9 @@
 /**
  * What the browser knows live: per vehicle its presence (link health) and latest
- * telemetry, a short trail, and the link alarms. Telemetry arrives at full rate; the
- * store coalesces it and tells listeners once per animation frame which vehicles
- * changed, then records how long each message took to reach the screen.
+ * telemetry, a short trail, and the link alarms. The GCS sends a frame a tick with each
+ * changed vehicle's newest telemetry and every other message (skydrop_contracts/live.py);
+ * the store tells listeners once per animation frame which vehicles changed, then records
+ * how long each message took to reach the screen.
  */
 
 import type {

@@ -67,12 +67,18 @@ async def test_state_then_telemetry_in_order_with_receive_time(gcs: Gcs, base_ur
     assert [t["telemetry"]["seq"] for t in state["telemetry"]] == [first.seq]
     assert [v["vehicle_id"] for v in state["vehicles"]] == [vehicle_id]
     assert state["vehicles"][0]["status"] == "online"
+    # A burst: each frame carries the vehicle's latest sample, so older ones of the same
+    # tick are superseded, never reordered; the last one always arrives.
     sent = [agent.telemetry(alt_amsl_m=72.0 + i) for i in range(30)]
     for telemetry in sent:
         await agent.send(telemetry)
+    by_seq = {t.seq: t for t in sent}
     for viewer in (early, late):
-        got = [await viewer.expect("telemetry", telemetry__seq=t.seq) for t in sent]
-        assert [g["telemetry"]["alt_amsl_m"] for g in got] == [t.alt_amsl_m for t in sent]
+        last = await viewer.expect("telemetry", telemetry__seq=sent[-1].seq)
+        got = [*viewer.received("telemetry"), last]  # what came before the last, then the last
+        seqs = [g["telemetry"]["seq"] for g in got]
+        assert seqs == sorted(set(seqs)) and set(seqs) <= set(by_seq)
+        assert [g["telemetry"]["alt_amsl_m"] for g in got] == [by_seq[s].alt_amsl_m for s in seqs]
         assert all(g["vehicle_id"] == vehicle_id and g["received_at"] for g in got)
     # Every frame is a valid live frame (the contract the UI's types come from).
     LIVE_FRAME.validate_python([state, *got])

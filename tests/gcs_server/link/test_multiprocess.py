@@ -13,13 +13,13 @@ from pathlib import Path
 
 import pytest
 
-from skydrop_contracts.enums import AgentState, CommandAction
+from skydrop_contracts.enums import AgentState, CommandAction, EventKind
 from skydrop_contracts.link import CLOSE_REPLACED, Command, CommandResult, RequestSnapshot
 from tests.support.gcs import Gcs
 from tests.support.gcs_client import expect
 from tests.support.services import free_port, tcp_reachable
 
-from .conftest import FAST_LINK, require_redis, started_delivery
+from .conftest import FAST_LINK, require_redis, started_delivery, token_for
 from .peers import Browser, FakeAgent
 from .test_commands import _status_is, eventually, issue
 from .test_live import bearer
@@ -85,6 +85,46 @@ async def test_two_processes_share_telemetry_and_route_commands(
         pumping.cancel()
     await watcher.close()
     await moved.close()
+
+
+async def test_a_burst_crosses_processes_as_the_latest_telemetry_and_every_event(
+    make_served: Served, redis_prefix: str
+) -> None:
+    shared = {"redis_url": require_redis(), "redis_prefix": redis_prefix}
+    one, one_url = await make_served(**shared)
+    two, two_url = await make_served(**shared)
+    vehicle_ids, agents = [], []
+    for _ in range(3):
+        vehicle_id, token = await token_for(one)
+        vehicle_ids.append(vehicle_id)
+        agents.append(await FakeAgent.connect(one_url, token))
+    watcher = await Browser.connect(two_url, f"token={bearer(two)}")
+    await watcher.expect("state")
+    sent_events = []
+    for burst in range(1, 31):  # faster than a tick: most samples are superseded on the way
+        for agent in agents:
+            await agent.send(agent.telemetry(alt_amsl_m=72.0 + burst))
+        if burst % 5 == 0:
+            sent_events.append(agents[burst % 3].event(EventKind.WARNING, AgentState.IDLE, None))
+            await agents[burst % 3].send(sent_events[-1])
+    seqs: dict[int, list[int]] = {vid: [] for vid in vehicle_ids}
+    for vid in vehicle_ids:  # each vehicle's last sample arrives, whatever came before it
+        last = await watcher.expect("telemetry", vehicle_id=vid, telemetry__seq=30)
+        assert last["telemetry"]["alt_amsl_m"] == 102.0
+        seqs[vid] = [
+            m["telemetry"]["seq"] for m in watcher.received("telemetry") if m["vehicle_id"] == vid
+        ]
+        assert (
+            seqs[vid] == sorted(set(seqs[vid])) and 30 not in seqs[vid]
+        )  # never stale, never twice
+    for event in sent_events:  # every event arrives, once
+        await watcher.expect("event", event_id=event.id)
+    assert not [
+        e for e in watcher.received("event") if e["event_id"] in {x.id for x in sent_events}
+    ]
+    await watcher.close()
+    for agent in agents:
+        await agent.close()
 
 
 # PostgreSQL only: a real OS process is slow to start, and Redis deployments run on PostgreSQL.

@@ -18,7 +18,7 @@ import pytest
 
 from gcs_server.config import Settings
 from gcs_server.hub import topics
-from gcs_server.hub.live import envelope
+from gcs_server.hub.live import Item, pack
 from skydrop_contracts.enums import AgentState, CommandAction, EventKind
 from skydrop_contracts.geo import LocalProjection
 from skydrop_contracts.link import (
@@ -215,7 +215,8 @@ async def test_a_vehicle_of_another_gcs_process_is_followed_over_the_hub(gcs: Gc
         alt_amsl_m=101.0, in_air=True, autopilot_connected=True,
     )  # fmt: skip
     live = LiveTelemetry(vehicle_id=vehicle_id, received_at=utc_now(), telemetry=telemetry)
-    await link.hub.publish(topics.LIVE, envelope("telemetry", vehicle_id, live.model_dump_json()))
+    item = Item("telemetry", vehicle_id, live.model_dump_json())
+    await link.hub.publish(topics.LIVE, pack([item]))
 
     async def followed() -> bool:
         return link.separation.watch.fix(vehicle_id) is not None
