@@ -13,7 +13,7 @@ from typing import Any
 
 import pytest
 
-from gcs_server.hub.base import Hub
+from gcs_server.hub.base import Hub, HubError
 from gcs_server.hub.live import (
     MAX_BACKLOG,
     Coalescer,
@@ -225,3 +225,21 @@ async def test_redis_carries_the_batches_of_one_process_to_another(
         frames = await read(browser, everything(vehicles, rounds), 0.0)
         await publishing_task
     check_stream(frames, vehicles, rounds)
+
+
+async def test_a_hub_that_refuses_costs_that_batch_only(hub: Hub) -> None:
+    async with Fanned(hub, hub) as fanned:
+        browser = fanned.fanout.connect(None)
+        real_publish = hub.publish
+
+        async def refuse(topic: str, payload: str) -> None:
+            raise HubError("Redis is unreachable")
+
+        hub.publish = refuse  # type: ignore[method-assign]
+        fanned.batcher.add(event(1, 1))
+        await fanned.batcher.flush()  # lost, logged, not raised
+        hub.publish = real_publish  # type: ignore[method-assign]
+        fanned.batcher.add(event(1, 2))
+        async with asyncio.timeout(5):
+            frame = json.loads(await browser.next_frame())
+    assert [label(m) for m in frame] == [("event", 1, 2)]
