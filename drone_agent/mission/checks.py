@@ -18,7 +18,7 @@ from . import mapping
 from .context import Delivery
 
 #: Checks a freshly booted vehicle passes by itself after a while: pre-flight waits for them.
-SETTLING_CHECKS = frozenset({"autopilot_connected", "gps_3d_fix", "home_set"})
+SETTLING_CHECKS = frozenset({"autopilot_connected", "autopilot_armable", "gps_3d_fix", "home_set"})
 AT_START_POINT = "at_start_point"
 HOME_AT_START_POINT = "home_at_start_point"
 GOOD_FIXES = frozenset({GpsFix.FIX_3D, GpsFix.DGPS, GpsFix.RTK_FLOAT, GpsFix.RTK_FIXED})
@@ -81,7 +81,18 @@ def preflight(state: VehicleState, delivery: Delivery, settings: AgentSettings) 
             "autopilot_connected",
             state.connected,
             "connected" if state.connected else "no autopilot",
-        )
+        ),
+        # PX4 refuses to arm (and the start fails) until its own checks pass: its EKF's heading
+        # and position a while after boot, sensors, failsafes. Its messages say which one.
+        Check(
+            "autopilot_armable",
+            state.armable is True,
+            "pre-arm checks pass"
+            if state.armable
+            else "pre-arm state not reported"
+            if state.armable is None
+            else "the autopilot's pre-arm checks fail",
+        ),
     ]
     fix_ok = state.gps_fix in GOOD_FIXES and (state.gps_satellites or 0) >= p.min_satellites
     checks.append(

@@ -92,6 +92,8 @@ class VehicleState:
     gps_satellites: int | None = None
     flight_mode: FlightMode = FlightMode.UNKNOWN
     armed: bool = False
+    #: PX4's own pre-arm checks pass (SYS_STATUS's prearm bit, MAVSDK's ``is_armable``).
+    armable: bool | None = None
     in_air: bool = False
     landed_known: bool = False  # in_air has been reported at least once (it defaults to False)
     range_m: float | None = None

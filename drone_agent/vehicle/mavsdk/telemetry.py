@@ -92,6 +92,7 @@ class Telemetry:
             (t.subscribe_home, self._on_home),
             (t.subscribe_in_air, lambda v: update(in_air=bool(v), landed_known=True)),
             (t.subscribe_armed, lambda v: update(armed=bool(v))),
+            (t.subscribe_health, lambda h: update(armable=bool(h.is_armable))),
             (t.subscribe_flight_mode, self._on_flight_mode),
             (t.subscribe_battery, self._on_battery),
             (

@@ -55,6 +55,7 @@ DESTINATION_NE_M = (70.0, 50.0)
 WAYPOINT_NE_M = (40.0, 20.0)
 CRUISE_M = 25.0
 DELIVERY_TIMEOUT_S = 900.0
+MAX_FAILED_DELIVERIES = 3
 END_STATES = frozenset({AgentState.COMPLETED, AgentState.ABORTED, AgentState.FAILED})
 
 
@@ -217,7 +218,7 @@ async def _deliveries(
     pads = {"home": route[0], "destination": route[-1]}
     landings: list[Landing] = []
     try:
-        delivery_id = 0
+        delivery_id = failures = 0
         while len(landings) < runs:
             delivery_id += 1
             await controller.submit(
@@ -242,6 +243,14 @@ async def _deliveries(
             )
             await _until(lambda: controller.state in END_STATES, DELIVERY_TIMEOUT_S, "the delivery")
             got = landings_of(delivery_id, recorder.of(delivery_id), pads)
+            # A delivery that lands nowhere (refused start, fault) would be retried at once, for
+            # ever: a few in a row say the autopilot is not fit to fly, not that a landing missed.
+            failures = 0 if got else failures + 1
+            if failures >= MAX_FAILED_DELIVERIES:
+                raise RuntimeError(
+                    f"{failures} deliveries in a row landed nowhere; the last: "
+                    f"{[b.get('message') for _, _, b in recorder.of(delivery_id)][-5:]}"
+                )
             for landing in got[: runs - len(landings)]:
                 landings.append(landing)
                 progress.update(1, error_m=math.nan if landing.error_m is None else landing.error_m)

@@ -22,6 +22,7 @@ SETTINGS = fast_settings()
 DELIVERY = Delivery.plan(assignment(), SETTINGS)
 READY = VehicleState(
     connected=True,
+    armable=True,
     position=HOME,
     home=HOME,
     battery_pct=90.0,
@@ -45,6 +46,8 @@ def test_preflight_passes_on_a_healthy_vehicle() -> None:
     ("change", "check"),
     [
         ({"connected": False}, "autopilot_connected"),
+        ({"armable": False}, "autopilot_armable"),
+        ({"armable": None}, "autopilot_armable"),
         ({"gps_fix": GpsFix.FIX_2D}, "gps_3d_fix"),
         ({"gps_satellites": 3}, "gps_3d_fix"),
         ({"home": None}, "home_set"),
@@ -119,3 +122,6 @@ def test_preflight_waits_for_a_fresh_link_but_not_for_a_real_shortage() -> None:
     assert not still_settling(preflight(low, DELIVERY, SETTINGS), low)
     no_fix = replace(READY, gps_fix=None)
     assert still_settling(preflight(no_fix, DELIVERY, SETTINGS), no_fix)
+    # A fresh PX4 refuses to arm until its EKF has a heading: the start would be DENIED.
+    unarmable = replace(READY, armable=False)
+    assert still_settling(preflight(unarmable, DELIVERY, SETTINGS), unarmable)
