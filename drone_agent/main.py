@@ -113,10 +113,15 @@ def build_detector(
         return make_detector(vision.fallback_detector, lens=calibration.model), note
 
 
-def open_camera(uri: str, vehicle: Vehicle | None = None) -> FrameSource:
+def open_camera(
+    uri: str,
+    vehicle: Vehicle | None = None,
+    rangefinder_position_body_m: tuple[float, float, float] = (0.0, 0.0, 0.0),
+) -> FrameSource:
     """The camera a URI names; ``render://`` is the simulator's view from ``vehicle``'s pose.
 
-    PX4 SITL has no camera, so ``render://`` draws one from the pose the autopilot reports.
+    PX4 SITL has no camera, so ``render://`` draws one from the pose the autopilot reports,
+    at the height its range finder reads from where the landing has it mounted.
     The simulator is imported here and only then: the flight vision never depends on it.
     """
     if urlparse(uri.strip()).scheme.lower() != "render":
@@ -129,7 +134,7 @@ def open_camera(uri: str, vehicle: Vehicle | None = None) -> FrameSource:
             return None
         return ReportedPose(st.position, st.attitude_rpy_rad, st.range_m)
 
-    return open_rendered(uri, reported_pose)
+    return open_rendered(uri, reported_pose, rangefinder_position_body_m)
 
 
 def build_vision_landing(settings: AgentSettings, vehicle: Vehicle) -> VisionLanding | None:
@@ -139,7 +144,7 @@ def build_vision_landing(settings: AgentSettings, vehicle: Vehicle) -> VisionLan
         return None
 
     def source() -> FrameSource:
-        return open_camera(uri, vehicle)
+        return open_camera(uri, vehicle, settings.landing.rangefinder_position_body_m)
 
     calibration = CameraCalibration.load(settings.vision.calibration)
     detector, note = build_detector(settings.vision, calibration)

@@ -105,8 +105,13 @@ class LandingRun:
         #: Detected frames by the test that made the frame's best detection (``Detection.source``).
         self.fixes_by_detector: Counter[str] = Counter()
         self.first_detection_height_m: float | None = None
-        #: The marker's distance from the vehicle at the latest touchdown step (the lander's view).
+        #: At the first touchdown step (the range finder on the pad): the marker's distance from
+        #: the vehicle (the lander's view), where the autopilot had the vehicle and L. They do not
+        #: move after; PX4 says landed seconds later (three of ground contact, more in offboard),
+        #: while its estimate, and the landing frame with it, go on moving by centimetres a second.
         self.touchdown_offset_m: float | None = None
+        self.touchdown_position: GeoPoint | None = None
+        self.touchdown_target: GeoPoint | None = None  # the marker estimate L then
         self._estimates: list[tuple[float, np.ndarray]] = []  # (height, estimate NED) per step
         self._last_estimate_height = math.inf
         self._last_estimate_t = -math.inf
@@ -234,8 +239,10 @@ class LandingRun:
                 self.first_detection_height_m = step.height_m
         if step.estimate_ned_m is not None and step.height_m is not None:
             self._estimates.append((step.height_m, step.estimate_ned_m[:2].copy()))
-        if step.touchdown:
+        if step.touchdown and self.touchdown_position is None:
             self.touchdown_offset_m = step.offset_m
+            self.touchdown_position = self._state().position
+            self.touchdown_target = step.target_geo
         return step
 
     def estimate_report(self, step: LandingStep) -> dict[str, Any] | None:

@@ -20,7 +20,10 @@ Use with the lock-step physics (``physics.py``)::
 * ``Estimator``: the EKF's output. It follows the GPS drift (an EKF cannot see
   a slowly wandering GPS error), smooths the receiver's white noise into a small
   error that wanders over about a second (an EKF propagating an IMU cannot jump
-  between steps), and adds small attitude noise. ``Estimate.position_ned_m`` is in the *world* frame; the
+  between steps), and adds small attitude noise. Its velocity error is not white: PX4's EKF
+  corrects its velocity with its position innovations, so the error wanders for seconds
+  (PX4 SIH: 0.02 m/s per axis, 1/e in 2.5 s), and integrated over a 20 s descent it parts
+  from the truth by decimetres. ``Estimate.position_ned_m`` is in the *world* frame; the
   MAVLink layer re-expresses it about the EKF origin.
 * ``RangeFinder``: a 1-D LiDAR on the body z axis (pointing down), mounted
   ``rangefinder_offset_down_m`` below the centre of mass. It measures along the
@@ -63,6 +66,10 @@ class NoiseConfig(BaseModel):
     )
     gps_drift_time_constant_s: float = Field(default=120.0, gt=0.0)
     gps_velocity_std_m_s: float = Field(default=0.05, ge=0.0)
+    ekf_velocity_std_m_s: float = Field(
+        default=0.02, ge=0.0, description="EKF velocity error per horizontal axis (Gauss-Markov)"
+    )
+    ekf_velocity_time_constant_s: float = Field(default=2.5, gt=0.0)
     attitude_std_deg: float = Field(default=0.15, ge=0.0, description="roll/pitch estimate noise")
     heading_std_deg: float = Field(default=0.5, ge=0.0)
     rangefinder_std_m: float = Field(default=0.02, ge=0.0)
@@ -79,6 +86,7 @@ class NoiseConfig(BaseModel):
             gps_vertical_std_m=0.0,
             gps_drift_std_m=0.0,
             gps_velocity_std_m_s=0.0,
+            ekf_velocity_std_m_s=0.0,
             attitude_std_deg=0.0,
             heading_std_deg=0.0,
             rangefinder_std_m=0.0,
@@ -192,6 +200,7 @@ class Estimator:
         # EKF_ERROR_TIME_CONSTANT_S (a first-order Gauss-Markov), drawn stationary.
         self._small_std = 0.2 * noise.gps_horizontal_std_m
         self._small = [self._small_std * rng.gauss(0.0, 1.0) for _ in range(3)]
+        self._velocity_error = [noise.ekf_velocity_std_m_s * rng.gauss(0.0, 1.0) for _ in range(3)]
 
     def update(self, state: VehicleState, dt: float) -> Estimate:
         n = self.noise
@@ -200,6 +209,9 @@ class Estimator:
             a = math.exp(-dt / EKF_ERROR_TIME_CONSTANT_S)
             b = math.sqrt(1.0 - a * a) * self._small_std
             self._small = [a * e + b * g(0.0, 1.0) for e in self._small]
+            a = math.exp(-dt / n.ekf_velocity_time_constant_s)
+            b = math.sqrt(1.0 - a * a) * n.ekf_velocity_std_m_s
+            self._velocity_error = [a * e + b * g(0.0, 1.0) for e in self._velocity_error]
         d = self.gps.drift_ned_m
         p = state.position_ned_m
         pos = (
@@ -207,9 +219,8 @@ class Estimator:
             p[1] + d[1] + self._small[1],
             p[2] + d[2] + self._small[2],
         )
-        sv = 0.5 * n.gps_velocity_std_m_s
-        v = state.velocity_ned_m_s
-        vel = (v[0] + sv * g(0.0, 1.0), v[1] + sv * g(0.0, 1.0), v[2] + sv * g(0.0, 1.0))
+        v, ev = state.velocity_ned_m_s, self._velocity_error
+        vel = (v[0] + ev[0], v[1] + ev[1], v[2] + ev[2])
         tilt = math.radians(n.attitude_std_deg)
         dq = quat_from_euler(
             tilt * g(0.0, 1.0), tilt * g(0.0, 1.0), math.radians(n.heading_std_deg) * g(0.0, 1.0)

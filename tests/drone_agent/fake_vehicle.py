@@ -76,6 +76,11 @@ class FakeVehicle(Vehicle):
         self.fence_breaches = 0
         #: What a forward proximity sensor reports now (a test sets it); None: no sensor.
         self.obstacles: ObstacleScan | None = None
+        #: PX4's land detector: on the pad this long before it says landed (offboard: seconds),
+        #: while its position estimate moves by ``ground_drift_ne_m_s`` and the vehicle does not.
+        self.land_detect_s = 0.0
+        self.ground_drift_ne_m_s = (0.0, 0.0)
+        self._contact_at: float | None = None
         self._landed_at: float | None = None
         self._last = clock()
         self._task: asyncio.Task[None] | None = None
@@ -130,6 +135,7 @@ class FakeVehicle(Vehicle):
             gps_satellites=14,
             flight_mode=self.mode,
             armed=self.armed,
+            armable=self.connected,
             in_air=self.in_air,
             landed_known=True,
             range_m=max(0.1, height + RANGEFINDER_ABOVE_COM_M) if height < 40 else None,
@@ -274,7 +280,7 @@ class FakeVehicle(Vehicle):
             self._move_by(vn * dt, ve * dt, -vd * dt, dt)
         elif goal is not None:
             self._move_towards(goal, dt)
-        self._contact(now=self.clock())
+        self._contact(now=self.clock(), dt=dt)
 
     def _goal(self) -> tuple[float, float, float] | None:
         if self.mode is FlightMode.MISSION and self.items:
@@ -337,15 +343,19 @@ class FakeVehicle(Vehicle):
         self.alt += dz
         self.vel = (dn / dt, de / dt, -dz / dt) if dt > 0 else (0.0, 0.0, 0.0)
 
-    def _contact(self, now: float) -> None:
+    def _contact(self, now: float, dt: float) -> None:
         surface = self.surface(self.n, self.e)
         if self.alt > surface + 0.2:
             self.in_air = True
-            self._landed_at = None
+            self._landed_at = self._contact_at = None
             return
         if self.alt <= surface:
             self.alt = surface
-        if self.in_air and self.vel[2] >= 0:
+            self._contact_at = now if self._contact_at is None else self._contact_at
+            self.n += self.ground_drift_ne_m_s[0] * dt
+            self.e += self.ground_drift_ne_m_s[1] * dt
+        on_pad_s = now - self._contact_at if self._contact_at is not None else 0.0
+        if self.in_air and self.vel[2] >= 0 and on_pad_s >= self.land_detect_s:
             self.in_air = False
             self._landed_at = now
         if (

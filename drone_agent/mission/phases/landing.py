@@ -151,7 +151,7 @@ class _VisionPhase(Phase):
             self._camera_warned = True
             await self.ctx.emit(EventKind.WARNING, f"camera failed: {run.camera_error}")
         if step.target_geo is not None:  # L where the autopilot's frame puts it now
-            self.ctx.landing_target = step.target_geo
+            self.ctx.landing_target = run.touchdown_target or step.target_geo
         if step.give_up:
             return step
         vn, ve, vd = (float(v) for v in step.velocity_ned_m_s)
@@ -223,8 +223,8 @@ class PrecisionLandingPhase(_VisionPhase):
         st = self.ctx.vehicle.state()
         if self._touchdown.landed(st, self.ctx.clock()):
             target = self.ctx.landing_target or self.ctx.require_delivery().destination
-            where = self._touchdown.position or st.position
             run = self.ctx.landing_run
+            where = (run and run.touchdown_position) or self._touchdown.position or st.position
             error = None
             if run is not None:
                 figures = run.result(where, self.ctx.landing_target)
@@ -341,9 +341,10 @@ class HomeLandingPhase(_VisionPhase, PositionLandingPhase):
         return await PositionLandingPhase.activate(self, resuming)
 
     async def touched_down(self) -> None:
-        run = self.ctx.landing_run
-        offset = run.touchdown_offset_m if run is not None and self._vision else None
-        await emit_landed(self, self.target(), self._touchdown.position, offset)
+        run = self.ctx.landing_run if self._vision else None
+        offset = run.touchdown_offset_m if run is not None else None
+        where = (run and run.touchdown_position) or self._touchdown.position
+        await emit_landed(self, self.target(), where, offset)
 
     async def update(self) -> Trigger | None:
         if not self._vision:

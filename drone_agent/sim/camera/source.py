@@ -14,7 +14,11 @@ scales with the true height, which the range finder measures, not with the
 estimate's altitude, which drifts (PX4 SIH's by about 2 m over 40 minutes on
 the ground). Rendered at the estimate's altitude, a drifted estimate showed the
 pad from metres too high while the range finder read the truth, and the
-landing's fixes near the ground came out decimetres off.
+landing's fixes near the ground came out decimetres off. The reading is taken
+from where the agent has its range finder (``rangefinder_position_body_m``, the
+landing setting): read from the centre of mass instead, the view was 0.22 m
+nearer the pad than the lander thought, and with the lens 0.25 m ahead of the
+centre of mass every fix over the pad came out behind it, 5 cm at 1 m.
 
 It lives with the simulator, not with the flight vision: the agent's ``open_camera``
 (``drone_agent/main.py``) imports it only for a ``render://`` URI, so a vehicle's vision
@@ -64,6 +68,7 @@ class RenderedSource(FrameSource):
         fps: float = 30.0,
         effects: CameraEffects | None = None,
         seed: int = 0,
+        rangefinder_position_body_m: tuple[float, float, float] = (0.0, 0.0, 0.0),
     ) -> None:
         super().__init__("render")
         if not 0.5 <= fps <= 60:
@@ -71,6 +76,7 @@ class RenderedSource(FrameSource):
         self.world = world
         self.pose = pose
         self.period_s = 1.0 / fps
+        self.rangefinder_body_m = np.array(rangefinder_position_body_m, np.float64)
         self.renderer = CameraRenderer(calibration, world, effects=effects, seed=seed)
 
     def render(self, pose: ReportedPose, t_s: float) -> np.ndarray:
@@ -79,7 +85,10 @@ class RenderedSource(FrameSource):
         down = ned.down_m
         if pose.range_m is not None and 0.0 < pose.range_m <= MAX_RANGE_M:
             surface = self.world.surface_alt_amsl(ned.north_m, ned.east_m)
-            height = pose.range_m * float(rotation[2, 2])  # the beam is tilted with the body
+            # The centre of mass's height: the tilted beam's, plus where the beam starts.
+            height = pose.range_m * float(rotation[2, 2]) + float(
+                (rotation @ self.rangefinder_body_m)[2]
+            )
             down = self.world.projection.ref_alt_amsl_m - surface - height
         position = np.array([ned.north_m, ned.east_m, down])
         return self.renderer.render(position, rotation, t_s)
@@ -95,7 +104,11 @@ class RenderedSource(FrameSource):
             await asyncio.sleep(max(0.0, next_t - time.monotonic()))
 
 
-def open_rendered(uri: str, pose: PoseProvider | None) -> RenderedSource:
+def open_rendered(
+    uri: str,
+    pose: PoseProvider | None,
+    rangefinder_position_body_m: tuple[float, float, float] = (0.0, 0.0, 0.0),
+) -> RenderedSource:
     """The source ``render:///path/world.toml?calibration=PATH&fps=30`` names (not started)."""
     if pose is None:
         raise ValueError("a render:// camera needs the autopilot's reported pose (pose=...)")
@@ -105,4 +118,10 @@ def open_rendered(uri: str, pose: PoseProvider | None) -> RenderedSource:
         query.get("calibration", [str(DEFAULT_CALIBRATION_PATH)])[0]
     )
     fps = float(query.get("fps", ["30"])[0])
-    return RenderedSource(World.load(parsed.path), calibration, pose, fps=fps)
+    return RenderedSource(
+        World.load(parsed.path),
+        calibration,
+        pose,
+        fps=fps,
+        rangefinder_position_body_m=rangefinder_position_body_m,
+    )

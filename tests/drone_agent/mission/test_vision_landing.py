@@ -178,6 +178,25 @@ async def test_lands_on_the_marker_by_vision_at_the_destination_and_at_home(rig:
     assert rig.detector.frames > 20
 
 
+async def test_the_touchdown_is_where_the_vehicle_met_the_pad_not_where_px4_said_landed(
+    rig: Rig,
+) -> None:
+    """PX4 says landed seconds after the vehicle sits on the pad (SIH in offboard: 5 s), and its
+    position estimate moves meanwhile (4 cm/s) though the vehicle does not. The landing reports,
+    and the drop judges, the touchdown, not the estimate seconds later."""
+    flight = rig.flight
+    flight.vehicle.land_detect_s = 3.0
+    flight.vehicle.ground_drift_ne_m_s = (0.1, 0.0)
+    await deliver(flight)
+    landed = [e.body for e in await flight.events() if e.kind is K.LANDED]
+    destination = GeoPoint(lat=landed[0]["lat_deg"], lon=landed[0]["lon_deg"], alt_amsl=0)
+    assert horizontal_m(destination, MARKER) < 0.05  # the estimate went 0.3 m on meanwhile
+    result = next(e.body for e in await flight.events() if e.kind is K.LANDING_RESULT)
+    assert result["target_error_m"] < 0.05 and result["gps_target_error_m"] < 0.05
+    decision = (await flight.bodies(K.DROP_DECISION))[0]
+    assert decision["go"] is True
+
+
 async def test_no_marker_means_a_position_landing_on_the_point_after_the_search_time(
     tmp_path: Path,
 ) -> None:

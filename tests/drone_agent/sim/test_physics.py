@@ -159,6 +159,27 @@ def test_estimate_error_is_small_and_smooth_like_an_ekf_output(world: World) -> 
     assert 0.2 < lag1 < 0.6
 
 
+def test_estimate_velocity_error_wanders_for_seconds_as_px4s_ekf_does(world: World) -> None:
+    """PX4 SIH's EKF velocity against its truth: 0.02 m/s per axis, 1/e in 2.5 s. Integrated over
+    a 20 s descent that parts from the truth by decimetres, which white noise never would."""
+    mc = Multicopter(AirframeConfig(), ControlLimits(), world)
+    noise = NoiseConfig(gps_fix_delay_s=0.0)
+    gps = Gps(noise, world, random.Random(2))
+    est = Estimator(noise, gps, random.Random(3))
+    dt = 0.05
+    errors = np.array(
+        [
+            est.update(mc.state, dt).velocity_ned_m_s[0] - mc.state.velocity_ned_m_s[0]
+            for _ in range(40000)
+        ]
+    )
+    assert 0.015 < float(np.std(errors)) < 0.025
+    lag = round(2.5 / dt)
+    assert 0.25 < float(np.corrcoef(errors[:-lag], errors[lag:])[0, 1]) < 0.5  # e^-1 = 0.37
+    drift = [abs(float(np.sum(errors[i : i + 400]) * dt)) for i in range(0, 40000, 400)]
+    assert 0.04 < float(np.median(drift)) < 0.25  # 20 s of odometry on this velocity
+
+
 def test_battery_lasts_the_papers_21_minutes_in_hover(world: World) -> None:
     airframe = AirframeConfig()
     mc = Multicopter(airframe, ControlLimits(), world)

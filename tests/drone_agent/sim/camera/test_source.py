@@ -58,3 +58,36 @@ def test_a_rendered_view_takes_its_height_from_the_range_finder() -> None:
     assert float(cv2.absdiff(by_altitude, at_truth).mean()) > 3.0
     out_of_range = source.render(ReportedPose(drifted, rpy, range_m=120.0), 0.0)
     assert float(cv2.absdiff(out_of_range, by_altitude).mean()) < 1.0
+
+
+def test_the_range_is_read_from_where_the_agent_mounts_its_range_finder() -> None:
+    """The lander takes the reading as the range finder's, 0.22 m below the centre of mass on
+    the simulated airframe; read from the centre of mass, the view was that much nearer the
+    pad, and with the lens ahead of the centre of mass every fix over the pad fell behind it."""
+    world, cal = World.load(), CameraCalibration.load()
+    dest = world.marker_geo("destination")
+    rpy = (0.04, -0.03, 1.0)
+    rotation = rotation_from_rpy(*rpy)
+    com = GeoPoint(lat=dest.lat, lon=dest.lon, alt_amsl=dest.alt_amsl + 1.5)
+    mounted = RenderedSource(
+        world,
+        cal,
+        lambda: None,
+        effects=CameraEffects.none(),
+        seed=2,
+        rangefinder_position_body_m=(0.0, 0.0, 0.22),
+    )
+    beam_origin_down = float((rotation @ np.array([0.0, 0.0, 0.22]))[2])
+    reading = (1.5 - beam_origin_down) / float(rotation[2, 2])
+    at_truth = mounted.render(ReportedPose(com, rpy), 0.0)
+    by_range = mounted.render(ReportedPose(com, rpy, range_m=reading), 0.0)
+    assert float(cv2.absdiff(by_range, at_truth).mean()) < 1.0
+    at_com = RenderedSource(world, cal, lambda: None, effects=CameraEffects.none(), seed=2)
+    assert (
+        float(
+            cv2.absdiff(
+                at_com.render(ReportedPose(com, rpy, range_m=reading), 0.0), at_truth
+            ).mean()
+        )
+        > 3.0
+    )
