@@ -20,17 +20,15 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import platform
 import statistics
 import sys
 import time
 from collections.abc import Callable, Sequence
 from datetime import UTC, datetime, timedelta
-from pathlib import Path
 
 import numpy as np
 
-from drone_agent.vision.lab.progress import Progress
+from drone_agent.vision.lab.progress import Progress, cpu_name
 from gcs_server.dispatch.planner import (
     Assignment,
     Candidate,
@@ -56,15 +54,6 @@ ENVELOPE = FlightEnvelope(
     battery_reserve_pct=20.0,
     landing_allowance_s=60.0,
 )
-
-
-def cpu_name() -> str:
-    info = Path("/proc/cpuinfo")
-    if info.exists():
-        for line in info.read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    return platform.processor() or platform.machine()
 
 
 def _spot(rng: np.random.Generator, projection: LocalProjection, scale: float = 1.0) -> GeoPoint:

@@ -25,10 +25,8 @@ from __future__ import annotations
 
 import argparse
 import json
-import platform
 import time
 from collections.abc import Callable
-from pathlib import Path
 from typing import TypedDict
 
 import cv2
@@ -44,7 +42,7 @@ from drone_agent.vision.fisheye import CameraCalibration, rotation_from_rpy
 from drone_agent.vision.geolocate import GeolocationError, marker_ned
 from drone_agent.vision.lab.dataset import SceneSampler
 from drone_agent.vision.lab.evaluate import BANDS_M
-from drone_agent.vision.lab.progress import Progress
+from drone_agent.vision.lab.progress import Progress, cpu_name
 
 
 def frames(n: int, seed: int) -> tuple[list[np.ndarray], np.ndarray]:
@@ -74,16 +72,6 @@ def by_height(times: np.ndarray, heights: np.ndarray) -> dict[str, float]:
         for lo, hi in BANDS_M
         if (band := (heights >= lo) & (heights < hi)).any()
     }
-
-
-def cpu_name() -> str:
-    """The CPU's model name (Linux), else what ``platform`` says."""
-    info = Path("/proc/cpuinfo")
-    if info.exists():
-        for line in info.read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    return platform.processor() or platform.machine()
 
 
 def geolocated(detector: Detector, calibration: CameraCalibration) -> Callable[[np.ndarray], None]:

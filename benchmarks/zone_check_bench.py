@@ -20,19 +20,17 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import platform
 import statistics
 import sys
 import time
 from collections.abc import Sequence
 from datetime import UTC, datetime, timedelta
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 import shapely
 
-from drone_agent.vision.lab.progress import Progress
+from drone_agent.vision.lab.progress import Progress, cpu_name
 from gcs_server.airspace.check import Airspace, Buffers, LegWindow, schedule
 from gcs_server.models import Zone, ZoneKind
 from skydrop_contracts.geo import GeoPoint, LocalProjection
@@ -42,15 +40,6 @@ ORIGIN = GeoPoint(lat=36.38310, lon=127.36630, alt_amsl=72.0)
 HALF_SIDE_M = 3000.0
 BUFFERS = Buffers(horizontal_m=10.0, vertical_m=5.0)
 DEPARTURE = datetime(2030, 6, 1, 12, tzinfo=UTC)
-
-
-def cpu_name() -> str:
-    info = Path("/proc/cpuinfo")
-    if info.exists():
-        for line in info.read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    return platform.processor() or platform.machine()
 
 
 def make_zones(count: int, rng: np.random.Generator) -> list[Zone]:

@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import asyncio
 import math
-import platform
 import tempfile
 import time
 from collections.abc import Sequence
@@ -42,7 +41,7 @@ from drone_agent.mission.context import MissionContext
 from drone_agent.mission.controller import Controller
 from drone_agent.outbox import Outbox
 from drone_agent.vehicle.mavsdk import MavsdkVehicle
-from drone_agent.vision.lab.progress import Progress
+from drone_agent.vision.lab.progress import Progress, cpu_name
 from skydrop_contracts.enums import AgentState, CommandAction, EventKind
 from skydrop_contracts.geo import GeoPoint, LocalProjection, distance_m
 from skydrop_contracts.link import AssignDelivery, Command, LandingSettings, ParcelInfo
@@ -286,7 +285,7 @@ def report(url: str, landings: list[Landing]) -> dict[str, Any]:
         print(f"{i:>3} {x.delivery:>8} {x.point:<12} {x.method:<9} {err:>8} {meas:>10}")
     summary = {
         "autopilot": url,
-        "cpu": platform.processor() or platform.machine(),
+        "cpu": cpu_name(),
         **summarize(landings),
     }
     print(

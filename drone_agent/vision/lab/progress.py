@@ -1,10 +1,23 @@
-"""A dependency-free progress bar for long commands (training, evaluation, benchmarks)."""
+"""A dependency-free progress bar for long commands (training, evaluation, benchmarks), and
+the CPU a benchmark reports."""
 
 from __future__ import annotations
 
+import platform
 import sys
 import time
+from pathlib import Path
 from typing import TextIO
+
+
+def cpu_name() -> str:
+    """The CPU's model name (Linux), else what ``platform`` says."""
+    info = Path("/proc/cpuinfo")
+    if info.exists():
+        for line in info.read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    return platform.processor() or platform.machine()
 
 
 class Progress:
