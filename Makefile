@@ -5,6 +5,8 @@ PYTHON ?= python3
 VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
+# `make demo VEHICLES=4`: a fleet of simulated vehicles, each at its own home pad.
+VEHICLES ?= 1
 # The tests also run the training recipes in miniature: PyTorch (the `train` extra) for them only.
 TRAIN_STAMP := $(VENV)/.installed-train
 WEB    := gcs_web
@@ -34,7 +36,7 @@ $(WEB)/dist/index.html: $(WEB)/node_modules/.installed $(WEB_SOURCES)
 web: $(WEB)/dist/index.html
 
 demo: install web
-	$(PY) -m scripts.demo
+	$(PY) -m scripts.demo --vehicles $(VEHICLES)
 
 test-web: web
 	cd $(WEB) && npm test

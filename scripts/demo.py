@@ -3,22 +3,26 @@
 Idempotent: re-running keeps the database and the admin account. The admin's
 password is generated and printed once when the account is created; set
 SKYDROP_ADMIN_PASSWORD to choose it (a re-run with it set resets the password).
-Each step is a small function so later steps (simulator, agent, an example
-delivery) slot in before ``wait``.
+Each step is a small function so later steps slot in before ``wait``.
 
-After the GCS: one simulated drone (``skydrop-sim``, PX4 SITL's ports: API
-link 14580 → 14540; its camera's MJPEG stream on a free loopback port) and
-its agent (``skydrop-agent``, state in data/agent, landing by vision on that
-camera), the vehicle ``sim-1`` registered at the simulated world's home
-pad, and — unless one is already waiting — a registered parcel with a
-planned delivery whose route ends on the rooftop H marker of
-``drone_agent/sim/worlds/default.toml``: open the UI and press *start*.
+After the GCS: the simulated drones (``skydrop-sim``, ``--vehicles N``, one by
+default) and their agents (``skydrop-agent``, landing by vision on their
+cameras), started by ``scripts.fleet`` as the end-to-end tests start theirs.
+Vehicle ``sim-i`` is PX4 SITL instance i - 1 (API link 14580+i-1 → 14540+i-1),
+registered at its own home pad (``demo_fleet.fleet_homes``: ``sim-1`` on the
+simulated world's home pad, the others in a row westwards, each with an H
+marker), its agent's state in data/agent (``sim-1``) or data/agent-sim-i, the
+logs in data/logs. The destination pads for dispatch are registered, and with
+a fleet a parcel queued for each; unless one is already waiting, ``sim-1``
+gets a registered parcel with a planned delivery whose route ends on the
+rooftop H marker of ``drone_agent/sim/worlds/default.toml``: open the UI and
+press *start*.
 """
 
 from __future__ import annotations
 
+import argparse
 import asyncio
-import os
 import secrets
 import signal
 import socket
@@ -46,15 +50,21 @@ from gcs_server.services.audit import SYSTEM
 from gcs_server.services.deliveries import DeliveryFilter
 from skydrop_contracts.enums import DeliveryStatus, Role
 from skydrop_contracts.geo import GeoPoint, LocalProjection
-from skydrop_contracts.link import AGENT_LINK_PATH, LandingSettings
+from skydrop_contracts.link import LandingSettings
+
+from .demo_fleet import (
+    MAX_VEHICLES,
+    fleet_homes,
+    seed_dispatch,
+    start_vehicles,
+    stop_vehicles,
+    vehicle_name,
+)
+from .fleet import Process
 
 ADMIN = "admin"
 GCS_COMMAND = Path(sys.executable).with_name("skydrop-gcs")
-SIM_COMMAND = Path(sys.executable).with_name("skydrop-sim")
-AGENT_COMMAND = Path(sys.executable).with_name("skydrop-agent")
 DEMO_VEHICLE = "sim-1"
-AGENT_PORT = 14540  # where the simulator's API link sends, as PX4 SITL instance 0
-CAMERA_FPS = 15  # the agent detects the newest frame only; more frames would only cost CPU
 
 
 def example_route(
@@ -178,27 +188,37 @@ async def _seed_obstacles(session: AsyncSession, settings: Settings, world: Worl
         await zones.create_zones(session, SYSTEM, new, source="demo")
 
 
-async def _seed(settings: Settings) -> tuple[str, int | None]:
-    """The demo vehicle (a fresh agent token each run: tokens are stored hashed) and a ready delivery."""
+async def _register(
+    session: AsyncSession, settings: Settings, name: str, home: GeoPoint
+) -> tuple[int, str]:
+    """The vehicle's id and a fresh agent token (tokens are stored hashed: one per run)."""
+    known, _ = await vehicles.list_vehicles(session, 1000, 0)
+    vehicle = next((v for v in known if v.name == name), None)
+    if vehicle is None:
+        vehicle, token = await vehicles.register_vehicle(
+            session,
+            settings,
+            SYSTEM,
+            VehicleCreate(name=name, description="simulated (make demo)", home=home),
+        )
+    else:
+        vehicle, token = await vehicles.rotate_token(session, SYSTEM, vehicle.id)
+    return vehicle.id, token
+
+
+async def _seed(settings: Settings, homes: Sequence[GeoPoint]) -> tuple[list[str], int | None]:
+    """The demo vehicles' tokens, the dispatch pads, and sim-1's ready delivery (if new)."""
     engine = create_engine_for(settings.database_url)
     try:
         async with session_factory(engine)() as session:
             await _seed_obstacles(session, settings, World.load(DEFAULT_WORLD_PATH))
-            known, _ = await vehicles.list_vehicles(session, 1000, 0)
-            vehicle = next((v for v in known if v.name == DEMO_VEHICLE), None)
-            if vehicle is None:
-                home = World.load(DEFAULT_WORLD_PATH).origin
-                vehicle, token = await vehicles.register_vehicle(
-                    session,
-                    settings,
-                    SYSTEM,
-                    VehicleCreate(
-                        name=DEMO_VEHICLE, description="simulated (make demo)", home=home
-                    ),
-                )
-            else:
-                vehicle, token = await vehicles.rotate_token(session, SYSTEM, vehicle.id)
-            vehicle_id = vehicle.id
+            registered = [
+                await _register(session, settings, vehicle_name(i), home)
+                for i, home in enumerate(homes)
+            ]
+            await seed_dispatch(session, settings, queue_parcels=len(homes) > 1)
+            vehicle_id = registered[0][0]
+            tokens = [token for _, token in registered]
             waiting, _ = await deliveries.list_deliveries(
                 session,
                 DeliveryFilter(status=[DeliveryStatus.PLANNED], vehicle_id=vehicle_id),
@@ -206,7 +226,7 @@ async def _seed(settings: Settings) -> tuple[str, int | None]:
                 0,
             )
             if waiting:
-                return token, None
+                return tokens, None
             parcel = await parcels.create_parcel(
                 session,
                 settings,
@@ -229,95 +249,83 @@ async def _seed(settings: Settings) -> tuple[str, int | None]:
                 points=example_route(),
                 landing=LandingSettings(marker_size_m=pad.size_m),
             )
-            return token, delivery.id
+            return tokens, delivery.id
     finally:
         await engine.dispose()
-
-
-def udp_port_is_free(port: int) -> bool:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
-        try:
-            sock.bind(("0.0.0.0", port))
-        except OSError:
-            return False
-    return True
-
-
-def free_tcp_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as sock:
-        sock.bind(("127.0.0.1", 0))
-        return int(sock.getsockname()[1])
-
-
-def start_drone(settings: Settings, token: str, url: str) -> list[subprocess.Popen[bytes]]:
-    """The simulated vehicle and its agent, wired as on one vehicle (PX4 SITL's ports)."""
-    if not udp_port_is_free(AGENT_PORT):
-        raise SystemExit(
-            f"[demo] UDP port {AGENT_PORT} is in use (a PX4 SITL or another simulator?); stop it first"
-        )
-    camera_port = free_tcp_port()
-    sim = subprocess.Popen(
-        [str(SIM_COMMAND), "--no-gcs-link", "--camera-port", str(camera_port),
-         "--camera-fps", str(CAMERA_FPS)]
-    )  # fmt: skip
-    ws_url = url.replace("http://", "ws://", 1) + AGENT_LINK_PATH
-    agent = subprocess.Popen(
-        [str(AGENT_COMMAND), "--autopilot", f"udpin://0.0.0.0:{AGENT_PORT}", "--gcs-url", ws_url,
-         "--state-dir", str(settings.data_dir / "agent"),
-         "--camera", f"http://127.0.0.1:{camera_port}/stream.mjpg"],
-        env={**os.environ, "SKYDROP_AGENT_TOKEN": token},
-    )  # fmt: skip
-    return [sim, agent]
 
 
 def _interrupt(_signum: int, _frame: object) -> None:
     raise KeyboardInterrupt
 
 
-def run_until_exit(processes: Sequence[subprocess.Popen[bytes]]) -> None:
-    while all(p.poll() is None for p in processes):
+def run_until_exit(gcs: subprocess.Popen[bytes], vehicles: Sequence[Process]) -> None:
+    while gcs.poll() is None and all(p.running for p in vehicles):
         time.sleep(0.5)
 
 
-def stop(processes: Sequence[subprocess.Popen[bytes]]) -> None:
-    for process in reversed(processes):
-        if process.poll() is None:
-            process.terminate()
-    for process in processes:
-        try:
-            process.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            process.kill()
+def stop(gcs: subprocess.Popen[bytes] | None, vehicles: Sequence[Process]) -> None:
+    asyncio.run(stop_vehicles(vehicles))
+    if gcs is None or gcs.poll() is not None:
+        return
+    gcs.terminate()
+    try:
+        gcs.wait(timeout=10)
+    except subprocess.TimeoutExpired:
+        gcs.kill()
 
 
-def main() -> int:
+def vehicle_count(text: str) -> int:
+    count = int(text)
+    if not 1 <= count <= MAX_VEHICLES:
+        raise argparse.ArgumentTypeError(f"from 1 to {MAX_VEHICLES}")
+    return count
+
+
+def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(prog="python -m scripts.demo", description=__doc__)
+    parser.add_argument(
+        "--vehicles",
+        type=vehicle_count,
+        default=1,
+        help=f"simulated vehicles, each with its agent at its own home pad (1 to {MAX_VEHICLES})",
+    )
+    return parser.parse_args(argv)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = parse_args(argv)
     signal.signal(signal.SIGTERM, _interrupt)
     settings = Settings()
-    processes: list[subprocess.Popen[bytes]] = []
+    gcs: subprocess.Popen[bytes] | None = None
+    vehicles: list[Process] = []
     try:
         prepare_data(settings)
         upgrade_database(settings)
         ensure_admin(settings)
-        processes.append(gcs := start_gcs(settings))
+        gcs = start_gcs(settings)
         url = gcs_url(settings)
         wait_healthy(url, gcs)
-        token, delivery_id = asyncio.run(_seed(settings))
-        processes.extend(start_drone(settings, token, url))
-        say(
-            f"simulated drone {DEMO_VEHICLE!r} and its agent started (agent state: {settings.data_dir / 'agent'})"
-        )
+        homes = fleet_homes(World.load(DEFAULT_WORLD_PATH).origin, args.vehicles)
+        tokens, delivery_id = asyncio.run(_seed(settings, homes))
+        vehicles = start_vehicles(settings, homes, tokens, url, say)
+        say(f"logs of the simulators and agents: {settings.data_dir / 'logs'}")
         if delivery_id is not None:
             say(
                 f"example delivery {delivery_id} is planned: home pad → roof marker; press start at {url}/#/deliveries/{delivery_id}"
             )
         else:
-            say("a planned delivery is already waiting for sim-1: press start in the UI")
+            say(f"a planned delivery is already waiting for {DEMO_VEHICLE}: press start in the UI")
+        if args.vehicles > 1:
+            say(
+                f"{args.vehicles} vehicles; parcels wait in the dispatch queue: POST "
+                f"/api/dispatch/plan, then /api/dispatch/apply ({url}/docs), then start each delivery"
+            )
         say(f"Skydrop GCS is running: {url}  (API docs: {url}/docs)  — Ctrl-C stops it")
-        run_until_exit(processes)
+        run_until_exit(gcs, vehicles)
     except KeyboardInterrupt:
         say("stopping")
     finally:
-        stop(processes)
+        stop(gcs, vehicles)
     return 0
 
 

@@ -7,6 +7,7 @@ database in a fresh data folder); the test reads the system through the REST API
 from __future__ import annotations
 
 import asyncio
+import itertools
 import os
 import secrets
 import signal
@@ -18,6 +19,7 @@ import httpx
 import pytest
 
 from drone_agent.sim.world import DEFAULT_WORLD_PATH, World
+from scripts.demo_fleet import GROUND_PADS, ROOF_PAD
 from skydrop_contracts.geo import GeoPoint, distance_m
 from tests.support.processes import REPO_ROOT
 from tests.support.services import free_port
@@ -41,11 +43,14 @@ class Demo:
         self.lines: list[str] = []
         self._drains: set[asyncio.Task[None]] = set()  # held: the loop keeps only weak references
 
-    async def run_until(self, text: str, timeout_s: float = 90.0) -> asyncio.subprocess.Process:
+    async def run_until(
+        self, text: str, *args: str, timeout_s: float = 90.0
+    ) -> asyncio.subprocess.Process:
         process = await asyncio.create_subprocess_exec(
             sys.executable,
             "-m",
             "scripts.demo",
+            *args,
             cwd=REPO_ROOT,
             env=self.env,
             stdout=asyncio.subprocess.PIPE,
@@ -140,3 +145,33 @@ async def test_make_demo_runs_the_system_and_is_idempotent(tmp_path: Path) -> No
             assert [d["id"] for d in await _planned(api)] == [planned["id"]]
     finally:
         assert await demo.stop(second) == 0, "".join(demo.lines[-30:])
+
+
+async def test_make_demo_with_a_fleet_registers_every_vehicle_and_the_dispatch_pads(
+    tmp_path: Path,
+) -> None:
+    """``make demo VEHICLES=3``: three simulated vehicles at their own pads, online, and parcels
+    queued for the registered pads that dispatch places on the two free ones (sim-1 has the
+    example delivery)."""
+    demo = Demo(tmp_path / "data", free_port(), secrets.token_urlsafe(12))
+    process = await demo.run_until("Skydrop GCS is running", "--vehicles", "3")
+    try:
+        async with await demo.api() as api:
+            async with asyncio.timeout(90):
+                while True:
+                    fleet = (await api.get("/api/vehicles")).json()["items"]
+                    if len(fleet) == 3 and all(v["status"] == "online" for v in fleet):
+                        break
+                    await asyncio.sleep(0.5)
+            assert sorted(v["name"] for v in fleet) == ["sim-1", "sim-2", "sim-3"]
+            homes = [_geo(v["home"]) for v in fleet]
+            assert min(distance_m(a, b) for a, b in itertools.combinations(homes, 2)) > 50.0
+            pads = {p["name"] for p in (await api.get("/api/pads")).json()}
+            assert pads == {ROOF_PAD, *GROUND_PADS}
+            queue = (await api.get("/api/dispatch/queue")).json()
+            assert len(queue) == len(pads)
+            plan = (await api.post("/api/dispatch/plan", json={})).json()
+            assert sorted(a["vehicle_name"] for a in plan["assignments"]) == ["sim-2", "sim-3"]
+            assert len(plan["unplaced"]) == len(pads) - 2, plan
+    finally:
+        assert await demo.stop(process) == 0, "".join(demo.lines[-30:])

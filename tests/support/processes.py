@@ -1,83 +1,17 @@
-"""Child processes of the end-to-end tests: each in its own process group with its output in
-a log file, stopped on exit and killed if it will not stop; and waiting on them."""
+"""Child processes of the end-to-end tests and waiting on them. The processes themselves
+(each in its own process group, its output in a log file, stopped on exit and killed if it
+will not stop) are ``scripts.fleet.Process``, the demo's launcher too."""
 
 from __future__ import annotations
 
 import asyncio
-import contextlib
-import os
-import signal
-import subprocess
 import time
 from collections.abc import Awaitable, Callable, Sequence
-from dataclasses import dataclass
 from pathlib import Path
 
-REPO_ROOT = Path(__file__).resolve().parents[2]
-STOP_TIMEOUT_S = 8.0
+from scripts.fleet import REPO_ROOT, Process, ProcessFailed
 
-
-class ProcessFailed(RuntimeError):
-    pass
-
-
-@dataclass
-class Process:
-    """One child process; its output goes to ``log_path``."""
-
-    name: str
-    argv: list[str]
-    log_path: Path
-    env: dict[str, str]
-    popen: subprocess.Popen[bytes] | None = None
-
-    def start(self) -> None:
-        log = self.log_path.open("ab")
-        log.write(f"\n--- start {' '.join(self.argv)}\n".encode())
-        log.flush()
-        self.popen = subprocess.Popen(
-            self.argv,
-            cwd=REPO_ROOT,
-            env=self.env,
-            stdout=log,
-            stderr=subprocess.STDOUT,
-            start_new_session=True,
-        )
-        log.close()
-
-    @property
-    def running(self) -> bool:
-        return self.popen is not None and self.popen.poll() is None
-
-    def check_alive(self) -> None:
-        if self.popen is not None and self.popen.poll() is not None:
-            raise ProcessFailed(
-                f"{self.name} exited with {self.popen.returncode}; log:\n{self.tail()}"
-            )
-
-    def tail(self, lines: int = 60) -> str:
-        try:
-            return "\n".join(self.log_path.read_text(errors="replace").splitlines()[-lines:])
-        except OSError:
-            return ""
-
-    async def stop(self, sig: int = signal.SIGTERM) -> None:
-        """Signal the process group, wait, kill it if it will not go."""
-        p = self.popen
-        if p is None or p.poll() is not None:
-            return
-        with contextlib.suppress(ProcessLookupError):
-            os.killpg(p.pid, sig)
-        with contextlib.suppress(subprocess.TimeoutExpired):
-            await asyncio.to_thread(p.wait, STOP_TIMEOUT_S)
-        if p.poll() is None:
-            with contextlib.suppress(ProcessLookupError):
-                os.killpg(p.pid, signal.SIGKILL)
-            await asyncio.to_thread(p.wait)
-
-    async def kill(self) -> None:
-        """Die at once, as a crash does (no clean shutdown)."""
-        await self.stop(signal.SIGKILL)
+__all__ = ["REPO_ROOT", "Process", "ProcessFailed", "run_once", "wait_until"]
 
 
 async def wait_until(

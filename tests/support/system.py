@@ -28,7 +28,6 @@ view of itself).
 from __future__ import annotations
 
 import asyncio
-import json
 import os
 import secrets
 import sys
@@ -40,6 +39,7 @@ from typing import Any, Literal
 from uuid import uuid4
 
 from drone_agent.sim.world import DEFAULT_WORLD_PATH
+from scripts.fleet import agent_argv, camera_url, child_env, sim_argv
 
 from .gcs_client import Vehicle, default_route
 from .gcs_process import ADMIN, GcsProcess
@@ -69,7 +69,7 @@ class Autopilot:
     @property
     def camera_url(self) -> str | None:
         if self.camera_port is not None:
-            return f"http://127.0.0.1:{self.camera_port}/stream.mjpg"
+            return camera_url(self.camera_port)
         if self.camera_world is not None:
             return f"render://{self.camera_world}?fps={CAMERA_FPS:g}"
         return None
@@ -127,14 +127,7 @@ class System:
             await asyncio.to_thread(_drop_postgres_db, self._pg_db)
 
     def _env(self, **extra: str) -> dict[str, str]:
-        env = {
-            k: v
-            for k, v in os.environ.items()
-            if not k.startswith(("SKYDROP_AGENT_", "SKYDROP_SIM_"))
-        }
-        env["PYTHONUNBUFFERED"] = "1"
-        env.update(extra)
-        return env
+        return child_env(**extra)
 
     def _spawn(self, name: str, argv: list[str], env: dict[str, str]) -> Process:
         process = Process(name, argv, self.root / f"{name}.log", env)
@@ -215,39 +208,21 @@ class System:
         """
         agent_port = free_port(_UDP)
         gcs_port = free_port(_UDP)
-        argv = [
-            sys.executable,
-            "-m",
-            "drone_agent.sim.cli",
-            "--world",
-            str(world),
-            "--speed-factor",
-            str(self.speed),
-            "--api-port",
-            str(free_port(_UDP)),
-            "--api-remote-port",
-            str(agent_port),
-            "--gcs-port",
-            str(free_port(_UDP)),
-            "--gcs-remote-port",
-            str(gcs_port),
-            "--truth-port",
-            "0",
-            "--camera-port",
-            "0",
-            "--camera-fps",
-            str(CAMERA_FPS),
-            *extra,
-        ]
+        argv = sim_argv(
+            world,
+            api_port=free_port(_UDP),
+            agent_port=agent_port,
+            gcs_ports=(free_port(_UDP), gcs_port),
+            speed=self.speed,
+            camera_fps=CAMERA_FPS,
+            extra=extra,
+        )
         process = self._spawn(name, argv, self._env())
         ready: dict[str, Any] = {}
 
         async def is_ready() -> bool:
-            for line in process.log_path.read_text(errors="replace").splitlines():
-                if line.startswith("{") and '"ready"' in line:
-                    ready.update(json.loads(line))
-                    return True
-            return False
+            ready.update(process.ready() or {})
+            return bool(ready)
 
         await wait_until(f"{name} to report ready", is_ready, 30.0, [process])
         return Autopilot(
@@ -288,18 +263,7 @@ class System:
             SKYDROP_AGENT_TOKEN=vehicle.token,
             **{f"SKYDROP_AGENT_{k.upper()}": v for k, v in settings.items()},
         )
-        argv = [
-            sys.executable,
-            "-m",
-            "drone_agent.main",
-            "--autopilot",
-            autopilot.agent_url,
-            "--gcs-url",
-            gcs_url,
-            "--state-dir",
-            str(state_dir),
-            *(["--camera", camera] if camera else []),
-        ]
+        argv = agent_argv(autopilot.agent_url, gcs_url, state_dir, camera)
         return Agent(process=self._spawn(name, argv, env), state_dir=state_dir, vehicle=vehicle)
 
     async def restart_agent(self, agent: Agent, crash: bool = True) -> None:
