@@ -4,7 +4,9 @@
 error, payload, the markers' true positions, every touchdown and parcel
 release so far); ``GET /health`` returns ``{"ok": true}``. Anything else is 404,
 a method other than GET is 405. The log, when asked for, is JSON lines of the
-same document at ``period_s`` of simulated time.
+same document at ``period_s`` of simulated time, each stamped with the wall clock
+(``wall_time_s``, Unix time): several simulators' logs share no simulated clock, and
+comparing their vehicles (the separation of a fleet) needs one.
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import json
+import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import IO, Any
@@ -93,7 +96,7 @@ class TruthLog:
         if self._file is None or time_s < self._next_s:
             return
         self._next_s = time_s + self.period_s
-        self._file.write(json.dumps(snapshot()) + "\n")
+        self._file.write(json.dumps({**snapshot(), "wall_time_s": time.time()}) + "\n")
 
     def close(self) -> None:
         if self._file is not None:

@@ -81,13 +81,15 @@ async def launch(
     sim_args: Sequence[str] = (),
     external_ok: bool = False,
     world: Path | None = None,
+    camera: str | None = "auto",
     **agent_settings: str,
 ) -> Drone:
     """A registered vehicle, its autopilot (sim, or the external one) and its agent, online.
 
     ``external_ok``: the scenario can fly the external autopilot when there is one
     (``SKYDROP_E2E_AUTOPILOT``); ``world`` is then what its camera sees (default: pads on the
-    ends of the drone's ``route``, see ``external_world``).
+    ends of the drone's ``route``, see ``external_world``). ``camera``: the agent's, as
+    ``System.start_agent`` takes it (None: none, so it lands by position).
     """
     if external_ok and EXTERNAL:
         camera_world = world or system.root / "external_world.toml"
@@ -107,7 +109,7 @@ async def launch(
         gcs.agent_link_url if proxy is None else f"ws://127.0.0.1:{proxy.port}/api/agent/link"
     )
     # mypy cannot tell that the string settings never fill start_agent's state_dir (a Path).
-    agent = await system.start_agent(vehicle, autopilot, link_url, **agent_settings)  # type: ignore[arg-type]
+    agent = await system.start_agent(vehicle, autopilot, link_url, camera=camera, **agent_settings)  # type: ignore[arg-type]
     await gcs.api.wait_vehicle_online(vehicle.id)
     return Drone(vehicle, autopilot, agent, route)
 
