@@ -50,14 +50,19 @@ def train(args: argparse.Namespace) -> dict[str, object]:
     anchors = make_anchors(spec)
     t0 = time.monotonic()
     data = build_dataset(
-        args.data_seeds or [args.seed], args.samples, spec.input_size, Path(args.cache_dir)
+        args.data_seeds or [args.seed],
+        args.samples,
+        spec.input_size,
+        Path(args.cache_dir),
+        Path(args.photos),
+        args.photo_samples,
     )
     render_s = time.monotonic() - t0
     ds = RenderedFrames(data, anchors, args.seed, args.min_positives)
     model = SSDLite(width=args.width, spec=spec)
     frozen_norms = bool(args.init) and args.init.endswith(".onnx")
     if frozen_norms:  # continue from an exported model (more time on a busy machine)
-        load_onnx_weights(model, args.init)
+        load_onnx_weights(model, args.init, torch.zeros(1, 3, spec.input_size, spec.input_size))
     elif args.init:  # or from a checkpoint of an earlier run
         model.load_state_dict(torch.load(args.init, map_location="cpu"))
     folded = fold_frozen_norms(model) if frozen_norms else []
@@ -166,6 +171,8 @@ def train(args: argparse.Namespace) -> dict[str, object]:
         "init": args.init,
         "min_positives": args.min_positives,
         "samples": args.samples,
+        "photos": args.photos if args.photo_samples else None,
+        "photo_samples": args.photo_samples,
         "data_seeds": args.data_seeds or [args.seed],
         "hard_from": args.hard_from,
         "hard_cap": args.hard_cap,
@@ -244,11 +251,16 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument(
         "--hard-cap", type=float, default=4.0, help="at most this many times the mean draw"
     )
+    p.add_argument(
+        "--photo-samples", type=int, default=0, help="training frames made from --photos"
+    )
     args = parse_positive(p, argv, "samples", "epochs", "batch", "threads", "min_positives")
     if args.input_size < 128:
         p.error("--input-size must be at least 128")
     if args.hard_from is not None and args.hard_from < 0:
         p.error("--hard-from must not be negative")
+    if args.photo_samples < 0:
+        p.error("--photo-samples must not be negative")
     if args.hard_cap < 1.0:
         p.error("--hard-cap must be at least 1")
     try:

@@ -8,6 +8,7 @@ the anchors.
 
 from __future__ import annotations
 
+import hashlib
 import math
 from pathlib import Path
 
@@ -19,6 +20,7 @@ from drone_agent.sim.camera.effects import line_kernel
 from drone_agent.vision.anchors import anchors_as_corners, iou_matrix, match
 from drone_agent.vision.fisheye import CameraCalibration
 from drone_agent.vision.lab.dataset import RENDER_VERSION, SceneSampler, resize_for_net
+from drone_agent.vision.lab.photo_frames import PhotoScenes, photo_paths
 from drone_agent.vision.lab.progress import Progress
 
 CACHE_DIR = Path("data") / "vision"
@@ -28,10 +30,16 @@ CHUNK = 2000
 
 
 def build_dataset(
-    seeds: list[int], samples: int, size: int, cache_dir: Path
+    seeds: list[int],
+    samples: int,
+    size: int,
+    cache_dir: Path,
+    photos: Path | None = None,
+    photo_samples: int = 0,
 ) -> dict[str, np.ndarray]:
     """Render (or load from the cache) ``samples`` training frames of each seed at network size,
-    JPEG-encoded.
+    JPEG-encoded, and ``photo_samples`` frames of real ``photos`` with pads laid in
+    (:class:`~drone_agent.vision.lab.photo_frames.PhotoScenes`, the first seed).
 
     Frames are cached in chunks of ``CHUNK`` (sample ``i`` of a seed never changes),
     so asking for more samples renders only the new chunks.
@@ -41,6 +49,11 @@ def build_dataset(
         for seed in seeds
         for k in range(math.ceil(samples / CHUNK))
     ]
+    if photos is not None and photo_samples:
+        chunks += [
+            _chunk(seeds[0], k, min(CHUNK, photo_samples - k * CHUNK), size, cache_dir, photos)
+            for k in range(math.ceil(photo_samples / CHUNK))
+        ]
     out: dict[str, np.ndarray] = {}
     for key in ("jpeg", "boxes", "centers", "ignore"):
         out[key] = np.concatenate([c[key] for c in chunks])
@@ -50,18 +63,29 @@ def build_dataset(
     return out
 
 
-def _chunk(seed: int, k: int, n: int, size: int, cache_dir: Path) -> dict[str, np.ndarray]:
-    path = cache_dir / f"train-r{RENDER_VERSION}-seed{seed}-chunk{k}-n{n}-s{size}.npz"
+def _chunk(
+    seed: int, k: int, n: int, size: int, cache_dir: Path, photos: Path | None = None
+) -> dict[str, np.ndarray]:
+    if photos is None:
+        name = f"train-r{RENDER_VERSION}-seed{seed}-chunk{k}-n{n}-s{size}.npz"
+    else:
+        names = "\n".join(p.name for p in photo_paths(photos))
+        name = f"photos{hashlib.sha256(names.encode()).hexdigest()[:8]}-seed{seed}-chunk{k}-n{n}-s{size}.npz"
+    path = cache_dir / name
     if path.exists():
         with np.load(path) as z:
             return {key: z[key] for key in z.files}
-    sampler = SceneSampler(CameraCalibration.load(), seed=seed, split="train")
+    sampler: SceneSampler | PhotoScenes = (
+        SceneSampler(CameraCalibration.load(), seed=seed, split="train")
+        if photos is None
+        else PhotoScenes(photos, seed)
+    )
     jpegs, boxes, centers, ignores = [], [], [], []
-    sx, sy = size / sampler.calibration.model.width, size / sampler.calibration.model.height
-    scale4 = np.array([sx, sy, sx, sy], np.float32)
-    with Progress(n, f"render chunk {k}") as bar:
+    with Progress(n, f"{'render' if photos is None else 'photo'} chunk {k}") as bar:
         for i in range(k * CHUNK, k * CHUNK + n):
             s = sampler.sample(i)
+            sx, sy = size / s.image.shape[1], size / s.image.shape[0]
+            scale4 = np.array([sx, sy, sx, sy], np.float32)
             ok, buf = cv2.imencode(
                 ".jpg", resize_for_net(s.image, size), [cv2.IMWRITE_JPEG_QUALITY, 95]
             )

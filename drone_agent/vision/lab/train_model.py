@@ -10,8 +10,6 @@ from __future__ import annotations
 import torch
 import torch.nn.functional as F  # noqa: N812
 
-from drone_agent.vision.lab.ssd_net import SSDLite
-
 
 def focal_loss(
     logits: torch.Tensor,
@@ -43,32 +41,34 @@ def hard_frame_order(
     return torch.multinomial(weights, len(frame_loss), replacement=True, generator=generator)
 
 
-def load_onnx_weights(model: SSDLite, path: str) -> None:
+def load_onnx_weights(model: torch.nn.Module, path: str, example: torch.Tensor) -> None:
     """Start from an exported model: its convolutions carry the batch norms folded in.
 
-    Convolutions are matched in execution order; each batch norm becomes the
-    identity plus the folded bias (``fold_frozen_norms`` then moves it into the convolution).
+    Convolutions and linear layers are matched in execution order on ``example``; each batch
+    norm becomes the identity plus the folded bias (``fold_frozen_norms`` then moves it into
+    the convolution).
     """
     import onnx
     from onnx import numpy_helper
 
     graph = onnx.load(path).graph
     weights = {i.name: numpy_helper.to_array(i) for i in graph.initializer}
-    nodes = [n for n in graph.node if n.op_type == "Conv"]
-    order: list[torch.nn.Conv2d] = []
+    nodes = [n for n in graph.node if n.op_type in ("Conv", "Gemm")]
+    order: list[torch.nn.Conv2d | torch.nn.Linear] = []
     hooks = [
         m.register_forward_hook(lambda mod, _i, _o: order.append(mod))
         for m in model.modules()
-        if isinstance(m, torch.nn.Conv2d)
+        if isinstance(m, torch.nn.Conv2d | torch.nn.Linear)
     ]
     model.eval()
     with torch.no_grad():
-        model(torch.zeros(1, 3, model.spec.input_size, model.spec.input_size))
+        model(example)
     for h in hooks:
         h.remove()
-    if len(order) != len(nodes):
+    kinds = [isinstance(m, torch.nn.Linear) for m in order]
+    if kinds != [n.op_type == "Gemm" for n in nodes]:
         raise ValueError(
-            f"{path} does not match this architecture ({len(nodes)} vs {len(order)} convolutions)"
+            f"{path} does not match this architecture ({len(nodes)} vs {len(order)} layers)"
         )
     norm_after = {}
     for seq in model.modules():
@@ -79,7 +79,7 @@ def load_onnx_weights(model: SSDLite, path: str) -> None:
                     norm_after[a] = b
     with torch.no_grad():
         for conv, node in zip(order, nodes, strict=True):
-            conv.weight.copy_(torch.tensor(weights[node.input[1]]))
+            conv.weight.copy_(torch.tensor(weights[node.input[1]]))  # Gemm: transB=1, as torch
             bias = torch.tensor(weights[node.input[2]])
             if conv.bias is not None:
                 conv.bias.copy_(bias)
@@ -95,7 +95,7 @@ def load_onnx_weights(model: SSDLite, path: str) -> None:
 FoldedNorm = tuple[torch.nn.Sequential, int]
 
 
-def fold_frozen_norms(model: SSDLite) -> list[FoldedNorm]:
+def fold_frozen_norms(model: torch.nn.Module) -> list[FoldedNorm]:
     """Give each convolution its batch norm's bias and take the norm out of the graph.
 
     After ``load_onnx_weights`` a norm is the identity plus a bias, frozen; even so it cost a

@@ -45,8 +45,10 @@ from torch import nn
 from drone_agent.vision.detectors.ssd import DEFAULT_MODEL_PATH, SsdDetector
 from drone_agent.vision.fisheye import CameraCalibration
 from drone_agent.vision.lab.dataset import RENDER_VERSION, SceneSampler
+from drone_agent.vision.lab.photo_frames import PhotoScenes, photo_paths
 from drone_agent.vision.lab.progress import Progress
 from drone_agent.vision.lab.quantize import CALIBRATION_FRAMES, quantize_verifier
+from drone_agent.vision.lab.train_model import fold_frozen_norms, load_onnx_weights, restore_norms
 from drone_agent.vision.lab.training_options import parse_positive, training_parser
 from drone_agent.vision.verifier import (
     BOX_SCALE,
@@ -117,24 +119,34 @@ def _frame_boxes(
 
 @dataclass(frozen=True)
 class CropSource:
-    """What the cached crops are cut from: the frames' seed, their look-alikes, the SSD."""
+    """What the cached crops are cut from: the frames' seed, their look-alikes, the SSD, and
+    for frames of real photographs (:mod:`~drone_agent.vision.lab.photo_frames`) the photos."""
 
     seed: int
     confusables: int
     ssd_path: Path = DEFAULT_MODEL_PATH
+    photos: Path | None = None
 
     @property
     def key(self) -> str:
         """Names the cache: crops cut by another SSD (other proposals) are other crops."""
         ssd = hashlib.sha256(self.ssd_path.read_bytes()).hexdigest()[:8]
+        if self.photos is not None:
+            names = "\n".join(p.name for p in photo_paths(self.photos))
+            photos = hashlib.sha256(names.encode()).hexdigest()[:8]
+            return f"photos{photos}-seed{self.seed}-ssd{ssd}-c{CROP_SIZE}"
         return f"r{RENDER_VERSION}-seed{self.seed}-conf{self.confusables}-ssd{ssd}-c{CROP_SIZE}"
 
 
 def _render_chunk(job: tuple[CropSource, int, int]) -> dict[str, np.ndarray]:
     source, start, n = job
     seed = source.seed
-    sampler = SceneSampler(
-        CameraCalibration.load(), seed=seed + 1, split="train", confusables=source.confusables
+    sampler: SceneSampler | PhotoScenes = (
+        PhotoScenes(source.photos, seed)
+        if source.photos is not None
+        else SceneSampler(
+            CameraCalibration.load(), seed=seed + 1, split="train", confusables=source.confusables
+        )
     )
     ssd = SsdDetector(source.ssd_path, threads=1, refine=False)
     all_crops, labels, targets, has_target = [], [], [], []
@@ -268,6 +280,12 @@ def train(args: argparse.Namespace) -> dict[str, object]:
     t0 = time.monotonic()
     source = CropSource(args.seed, args.confusables, Path(args.ssd))
     data = build_dataset(source, args.frames, args.workers, Path(args.cache_dir))
+    photo_source = CropSource(args.seed, 0, Path(args.ssd), Path(args.photos))
+    if args.photo_frames:
+        photo_data = build_dataset(
+            photo_source, args.photo_frames, args.workers, Path(args.cache_dir)
+        )
+        data = {k: np.concatenate([data[k], photo_data[k]]) for k in data}
     render_s = time.monotonic() - t0
     x_all = torch.from_numpy(data["crops"])  # (N, S, S, 3) uint8
     y_all = torch.from_numpy(data["labels"].astype(np.int64))
@@ -275,6 +293,10 @@ def train(args: argparse.Namespace) -> dict[str, object]:
     r_all = torch.from_numpy(data["regress"])
     n = len(y_all)
     model = VerifierNet(args.width)
+    folded = []
+    if args.init:  # continue from an exported verifier, its norms folded into the convolutions
+        load_onnx_weights(model, args.init, torch.zeros(1, 3, CROP_SIZE, CROP_SIZE))
+        folded = fold_frozen_norms(model)
     opt = torch.optim.AdamW(model.parameters(), lr=args.lr, weight_decay=1e-4)
     steps_per_epoch = math.ceil(n / args.batch)
     total = steps_per_epoch * args.epochs
@@ -315,6 +337,7 @@ def train(args: argparse.Namespace) -> dict[str, object]:
                 recent = np.mean(history[-100:], axis=0)
                 bar.update(1, epoch=epoch + 1, hard=n_hard, cls=recent[0], box=recent[1])
     train_s = time.monotonic() - t1
+    restore_norms(folded)
     model.eval()
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -340,6 +363,10 @@ def train(args: argparse.Namespace) -> dict[str, object]:
         "seed": args.seed,
         "frames": args.frames,
         "confusables": args.confusables,
+        "photos": str(args.photos) if args.photo_frames else None,
+        "photo_frames": args.photo_frames,
+        "photo_crops": photo_source.key if args.photo_frames else None,
+        "init": args.init,
         "ssd": source.key,
         "crops": int(n),
         "positives": int((y_all == 1).sum()),
@@ -377,6 +404,8 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument(
         "--ssd", default=str(DEFAULT_MODEL_PATH), help="the SSD whose proposals are learnt from"
     )
+    p.add_argument("--photo-frames", type=int, default=0, help="training frames made from --photos")
+    p.add_argument("--init", help="continue from this exported verifier (.onnx)")
     p.add_argument(
         "--mine-from", type=int, default=3, help="first epoch that oversamples hard negatives"
     )
@@ -397,6 +426,8 @@ def main(argv: list[str] | None = None) -> None:
     )
     if args.confusables < 0:
         p.error("--confusables must not be negative")
+    if args.photo_frames < 0:
+        p.error("--photo-frames must not be negative")
     print(json.dumps(train(args)))
 
 

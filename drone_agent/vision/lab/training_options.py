@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from drone_agent.vision.lab.photo_frames import DEFAULT_PHOTOS
 from drone_agent.vision.lab.train_data import CACHE_DIR
 
 
@@ -42,6 +43,11 @@ def training_parser(
         help="bfloat16 autocast (the default on a CPU with bfloat16 matrix instructions)",
     )
     bf16.add_argument("--no-bf16", dest="bf16", action="store_false", help="train in float32")
+    p.add_argument(
+        "--photos",
+        default=str(DEFAULT_PHOTOS),
+        help="real photographs that pads and look-alikes are laid into (photo_frames)",
+    )
     p.add_argument("--cache-dir", default=str(CACHE_DIR))
     p.add_argument("--out", default=str(out))
     return p

@@ -124,10 +124,19 @@ def draw_pad(rng: np.random.Generator) -> np.ndarray:
     return pad
 
 
-def _corners(rng: np.random.Generator, w: int, h: int) -> np.ndarray:
-    """The sheet's corners in the photo: a pinhole view from 15–60° off the sheet's normal."""
+@dataclass(frozen=True)
+class Pose:
+    """How a sheet is seen: degrees off its normal, and its extent as a fraction of the photo's
+    short side. The default is a phone photo of a pad on the floor (the validation proxy)."""
+
+    tilt_deg: tuple[float, float] = (15.0, 55.0)
+    extent: tuple[float, float] = (0.2, 0.6)
+
+
+def _corners(rng: np.random.Generator, w: int, h: int, pose: Pose) -> np.ndarray:
+    """The sheet's corners in the photo: a pinhole view from ``pose.tilt_deg`` off its normal."""
     f = 0.9 * w
-    tilt = math.radians(rng.uniform(15.0, 55.0))
+    tilt = math.radians(rng.uniform(*pose.tilt_deg))
     axis = rng.uniform(0.0, 2 * math.pi)
     yaw = rng.uniform(0.0, 2 * math.pi)
     rz = cv2.Rodrigues(np.array([0.0, 0.0, yaw]))[0]
@@ -137,7 +146,7 @@ def _corners(rng: np.random.Generator, w: int, h: int) -> np.ndarray:
     pts = sheet @ (rt @ rz).T + (0.0, 0.0, rng.uniform(1.5, 3.0))
     uv = f * pts[:, :2] / pts[:, 2:]
     span = np.ptp(uv, axis=0).max()
-    uv *= rng.uniform(0.2, 0.6) * min(w, h) / span
+    uv *= rng.uniform(*pose.extent) * min(w, h) / span
     lo, hi = uv.min(axis=0), uv.max(axis=0)
     room = np.array([w, h]) - (hi - lo) - 8
     return uv - lo + 4 + rng.uniform(0, 1, 2) * np.maximum(room, 0)
@@ -145,9 +154,25 @@ def _corners(rng: np.random.Generator, w: int, h: int) -> np.ndarray:
 
 def composite(photo: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
     """The photo with one printed pad in it, and the sheet's box (x0, y0, x1, y1) px."""
+    image, corners = lay_in(photo, draw_pad(rng), rng, Pose())
+    return image, np.concatenate([corners.min(axis=0), corners.max(axis=0)])
+
+
+def lay_in(
+    photo: np.ndarray, sheet: np.ndarray, rng: np.random.Generator, pose: Pose
+) -> tuple[np.ndarray, np.ndarray]:
+    """The photo with a square sheet (BGR, or BGRA where only its opaque part is printed) laid
+    into it under the photo's own light, and the sheet's corners in the photo (4, 2) px."""
     h, w = photo.shape[:2]
     m = measure(photo)
-    pad = draw_pad(rng).astype(np.float32) / 255.0
+    if sheet.shape[:2] != (SHEET_PX, SHEET_PX):
+        sheet = cv2.resize(sheet, (SHEET_PX, SHEET_PX), interpolation=cv2.INTER_AREA)
+    pad = sheet[..., :3].astype(np.float32) / 255.0
+    ink = (
+        sheet[..., 3].astype(np.float32) / 255.0
+        if sheet.shape[2] == 4
+        else np.ones((SHEET_PX, SHEET_PX), np.float32)
+    )
     s = SHEET_PX
     if rng.random() < 0.3:  # glare: a soft specular spot on the sheet
         yy, xx = np.mgrid[0:s, 0:s].astype(np.float32)
@@ -160,11 +185,11 @@ def composite(photo: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, 
         cv2.fillPoly(mask, [np.array([[0, a], [s, b], [s, s], [0, s]], np.int32)], 1.0)
         mask = cv2.GaussianBlur(mask, (0, 0), s * 0.02)
         pad = pad * (1.0 - rng.uniform(0.3, 0.6) * mask)[..., None]
-    corners = _corners(rng, w, h).astype(np.float32)
+    corners = _corners(rng, w, h, pose).astype(np.float32)
     src = np.array([[0, 0], [s, 0], [s, s], [0, s]], np.float32)
     hom = cv2.getPerspectiveTransform(src, corners)
     warped = cv2.warpPerspective(pad, hom, (w, h), flags=cv2.INTER_AREA)
-    alpha = cv2.warpPerspective(np.ones((s, s), np.float32), hom, (w, h), flags=cv2.INTER_LINEAR)
+    alpha = cv2.warpPerspective(ink, hom, (w, h), flags=cv2.INTER_LINEAR)
     sigma = m.blur * rng.uniform(0.8, 1.3)
     warped = cv2.GaussianBlur(warped, (0, 0), sigma)
     alpha = cv2.GaussianBlur(alpha, (0, 0), sigma)[..., None]
@@ -178,9 +203,7 @@ def composite(photo: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, 
         rot = cv2.getRotationMatrix2D((k / 2 - 0.5, k / 2 - 0.5), rng.uniform(0, 180), 1.0)
         kernel = cv2.warpAffine(line, rot, (k, k))
         out = cv2.filter2D(out, -1, np.asarray(kernel / max(float(kernel.sum()), 1e-6), np.float32))
-    image = np.clip(out, 0, 255).astype(np.uint8)
-    box = np.concatenate([corners.min(axis=0), corners.max(axis=0)])
-    return image, box
+    return np.clip(out, 0, 255).astype(np.uint8), corners
 
 
 def _jpeg(image: np.ndarray, quality: int) -> bytes:

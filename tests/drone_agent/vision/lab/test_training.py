@@ -109,6 +109,43 @@ def test_the_verifier_recipe_exports_a_second_stage_the_detector_takes(tmp_path:
     assert quantized["calibration_frames"] == 16 and quantized["from"] == out.name
 
 
+def test_a_verifier_continued_from_the_committed_one_on_photo_frames_starts_where_it_left(
+    tmp_path: Path,
+) -> None:
+    """``--init`` loads the exported verifier (its convolutions and its linear head) exactly:
+    a run that cannot move the weights exports the model it started from."""
+    import onnxruntime as ort
+
+    from drone_agent.vision.lab import train_verifier
+    from drone_agent.vision.verifier import FLOAT_VERIFIER_PATH
+
+    out = tmp_path / "verifier.onnx"
+    train_verifier.main(
+        ["--seed", "3", "--frames", "8", "--photo-frames", "8", "--epochs", "1", "--lr", "1e-12"]
+        + ["--batch", "64", "--workers", "1", "--threads", "1", "--init", str(FLOAT_VERIFIER_PATH)]
+        + ["--cache-dir", str(tmp_path / "cache"), "--out", str(out)]
+    )
+    record = json.loads(out.with_suffix(".json").read_text())
+    assert record["photo_frames"] == 8 and record["photo_crops"].startswith("photos")
+    assert record["init"] == str(FLOAT_VERIFIER_PATH)
+    crops = np.random.default_rng(0).random((16, 3, 48, 48), dtype=np.float32)
+    ran = [
+        ort.InferenceSession(str(m)).run(None, {"crops": crops}) for m in (out, FLOAT_VERIFIER_PATH)
+    ]
+    for a, b in zip(*ran, strict=True):
+        assert np.allclose(a, b, atol=1e-4)
+    assert record["crops"] > 8 * 10  # the photo frames' crops were learnt from beside the renders'
+
+
+def test_the_ssd_recipe_takes_frames_of_real_photos(tmp_path: Path) -> None:
+    out = tmp_path / "a.onnx"
+    _train_ssd(out, tmp_path / "cache", "--photo-samples", "16")
+    record = json.loads(out.with_suffix(".json").read_text())
+    assert record["photo_samples"] == 16 and record["photos"]
+    assert record["steps_done"] == 4  # 48 renders and 16 photo frames, 16 a batch
+    assert list((tmp_path / "cache").glob("photos*-n16-s300.npz"))
+
+
 def test_hard_frames_are_drawn_more_often_but_never_more_than_the_cap() -> None:
     import torch
 
@@ -134,6 +171,7 @@ def test_hard_frames_are_drawn_more_often_but_never_more_than_the_cap() -> None:
         ["--hard-from", "-1"],
         ["--hard-cap", "0.5"],
         ["--samples", "0"],
+        ["--photo-samples", "-1"],
         ["--anchor-scales", "x"],
         ["--anchor-scales", "0.05,0.1"],  # one per map and one above: seven
         ["--anchor-scales", "0.1,0.05,0.2,0.38,0.6,0.85,1"],  # not increasing
