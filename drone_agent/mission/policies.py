@@ -11,6 +11,7 @@ from skydrop_contracts.enums import AgentState, EventKind
 
 from . import machine
 from .context import HoldReason, MissionContext
+from .fence import breached_zones
 from .machine import OUTBOUND, Trigger
 
 #: PX4's GF_ACTION from which PX4 itself acts on a breach (2 hold, 3 return, 4 terminate, 5 land).
@@ -34,10 +35,14 @@ class FenceBreachPolicy:
         self._seen = st.fence_breaches
         action = ctx.settings.fence.breach_action
         here = st.position
+        fence = (ctx.delivery.assignment.fence if ctx.delivery else None) or []
+        zones = [z.name for z in breached_zones(fence, here)] if here else []
+        where = f" at {', '.join(zones)}" if zones else ""
         await ctx.emit(
             EventKind.GEOFENCE_BREACH,
-            f"geofence breached ({st.fence_breach_text}): PX4 GF_ACTION {action}",
+            f"geofence breached{where} ({st.fence_breach_text}): PX4 GF_ACTION {action}",
             text=st.fence_breach_text,
+            zones=zones,
             gf_action=action,
             flight_mode=st.flight_mode.value,
             lat_deg=here.lat if here else None,

@@ -14,6 +14,7 @@ single-vehicle resilience scenarios run against it as well, observing it through
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import math
 import os
 from collections.abc import AsyncIterator, Sequence
@@ -23,6 +24,7 @@ from typing import Any
 
 import httpx
 import pytest
+from pymavlink import mavutil
 
 from skydrop_contracts.geo import GeoPoint, LocalProjection
 from tests.support.system import Agent, Autopilot, GcsProcess, System, Vehicle, default_route
@@ -112,6 +114,28 @@ async def launch(
     agent = await system.start_agent(vehicle, autopilot, link_url, camera=camera, **agent_settings)  # type: ignore[arg-type]
     await gcs.api.wait_vehicle_online(vehicle.id)
     return Drone(vehicle, autopilot, agent, route)
+
+
+@contextlib.asynccontextmanager
+async def pilot_link(drone: Drone) -> AsyncIterator[Any]:
+    """A second MAVLink client on the autopilot's GCS link (a pilot, a second GCS). On an
+    external autopilot the observer holds that link: the pilot sends there."""
+    observer = drone.autopilot.observer
+    if observer is not None:
+        # Only the observer's thread receives on its link: once it has seen a heartbeat, the
+        # connection knows its target.
+        await asyncio.to_thread(observer.view)
+        yield observer.connection
+        return
+    assert drone.autopilot.gcs_port is not None
+    pilot = mavutil.mavlink_connection(
+        f"udpin:127.0.0.1:{drone.autopilot.gcs_port}", source_system=250, source_component=190
+    )
+    try:
+        await asyncio.to_thread(pilot.wait_heartbeat, timeout=10)
+        yield pilot
+    finally:
+        pilot.close()
 
 
 def external_home() -> GeoPoint:

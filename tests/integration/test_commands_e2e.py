@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import asyncio
-import contextlib
-from collections.abc import AsyncIterator
 from typing import Any
 
 from pymavlink import mavutil
@@ -17,6 +15,7 @@ from .conftest import (
     horizontal,
     launch,
     nav_state_reached,
+    pilot_link,
     settled_drift_m,
     story,
     truth,
@@ -107,28 +106,6 @@ async def test_hold_resume_return_home_and_land_now(system: System, gcs: GcsProc
     assert horizontal(down["position_ned_m"], where) < 12.0  # where it was, not home or the roof
     assert horizontal(down["position_ned_m"], home) > ALONG_M
     assert [c["action"] for c in ended["commands"]] == ["start", "land"]
-
-
-@contextlib.asynccontextmanager
-async def pilot_link(drone: Drone) -> AsyncIterator[Any]:
-    """A second MAVLink client on the autopilot's GCS link (a pilot, a second GCS). On an
-    external autopilot the observer holds that link: the pilot sends there."""
-    observer = drone.autopilot.observer
-    if observer is not None:
-        # Only the observer's thread receives on its link: once it has seen a heartbeat, the
-        # connection knows its target.
-        await asyncio.to_thread(observer.view)
-        yield observer.connection
-        return
-    assert drone.autopilot.gcs_port is not None
-    pilot = mavutil.mavlink_connection(
-        f"udpin:127.0.0.1:{drone.autopilot.gcs_port}", source_system=250, source_component=190
-    )
-    try:
-        await asyncio.to_thread(pilot.wait_heartbeat, timeout=10)
-        yield pilot
-    finally:
-        pilot.close()
 
 
 def send_rtl(pilot: Any) -> None:

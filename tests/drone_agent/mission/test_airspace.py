@@ -85,6 +85,7 @@ async def test_a_breach_is_reported_and_the_agent_follows_px4s_hold(flight: Flig
     await flight.wait_state(S.HOLD)
     [breach] = await flight.bodies(K.GEOFENCE_BREACH)
     assert breach["gf_action"] == 2 and breach["text"].startswith("Geofence:")
+    assert breach["zones"] == []  # no fence assigned: no zone to name
     assert K.EXTERNAL_MODE_CHANGE not in await flight.kinds()  # one story: the breach
     calls = len(flight.vehicle.calls)
     await asyncio.sleep(0.6)
