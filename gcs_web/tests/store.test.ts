@@ -221,6 +221,35 @@ describe("live store", () => {
     expect(h.store.alarms.list()).toHaveLength(0);
   });
 
+  it("a geofence breach alarm names the zones the event names and what PX4 does", () => {
+    const h = harness();
+    const breach = (seq: number, body: Record<string, unknown>) =>
+      ({
+        type: "event",
+        vehicle_id: 2,
+        delivery_id: 7,
+        event_id: `b${seq}`,
+        seq,
+        kind: "geofence_breach",
+        state: "hold",
+        message: "geofence breached (Geofence: approaching or outside geofence): PX4 GF_ACTION 2",
+        body,
+        ts: "2025-01-01T00:00:00Z",
+        received_at: "2025-01-01T00:00:00Z",
+      }) as const;
+    h.store.ingest([breach(1, { zones: ["operating area"], gf_action: 2 })], 0);
+    expect(h.store.alarms.list().map((a) => a.message)).toEqual(["geofence breached at operating area: PX4 holds"]);
+    h.store.ingest([breach(2, { zones: ["helipad", "school"], gf_action: 3 })], 0);
+    expect(h.store.alarms.list().map((a) => a.message)).toEqual([
+      "geofence breached at helipad, school: PX4 returns home",
+    ]);
+    // An event that names no zone (an older agent) keeps its own message.
+    h.store.ingest([breach(3, { gf_action: 2 })], 0);
+    expect(h.store.alarms.list().map((a) => a.message)).toEqual([
+      "geofence breached (Geofence: approaching or outside geofence): PX4 GF_ACTION 2",
+    ]);
+  });
+
   it("a loss of separation is an alarm on each vehicle, per other vehicle, restored when apart", () => {
     const h = harness();
     const separation = (seq: number, vehicle: number, other: number, lost: boolean, message: string) =>

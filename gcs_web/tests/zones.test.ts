@@ -2,6 +2,7 @@ import { describe, expect, it } from "vitest";
 import type { ZoneOut } from "../src/generated/contracts";
 import { distanceM, reproject } from "../src/lib/geo";
 import {
+  activeAt,
   draftOf,
   isoOfLocalInput,
   legViolations,
@@ -160,5 +161,22 @@ describe("editing a stored zone", () => {
     expect(localInputValue(null)).toBe("");
     expect(isoOfLocalInput(" ")).toBeNull();
     expect(() => isoOfLocalInput("soon")).toThrow("not a date");
+  });
+});
+
+describe("the zones in force", () => {
+  const at = new Date("2026-05-01T12:00:00Z");
+  const zone = (from: string | null, until: string | null) => ({ active_from: from, active_until: until });
+
+  it("are those whose window holds the time, ends included, an open end open", () => {
+    expect(activeAt(zone(null, null), at)).toBe(true);
+    expect(activeAt(zone("2026-05-01T11:00:00Z", null), at)).toBe(true);
+    expect(activeAt(zone(null, "2026-05-01T13:00:00Z"), at)).toBe(true);
+    expect(activeAt(zone("2026-05-01T12:00:00Z", "2026-05-01T12:00:00Z"), at)).toBe(true);
+  });
+
+  it("leave out a zone not yet in force and one whose window has closed", () => {
+    expect(activeAt(zone("2026-05-01T12:00:01Z", null), at)).toBe(false);
+    expect(activeAt(zone(null, "2026-05-01T11:59:59Z"), at)).toBe(false);
   });
 });

@@ -220,3 +220,13 @@ export function isoOfLocalInput(value: string): string | null {
   if (Number.isNaN(t.getTime())) throw new Error(`not a date and time: ${value}`);
   return t.toISOString();
 }
+
+/**
+ * Whether the zone is in force at `at`: from `active_from` (none: always was) until
+ * `active_until` (none: for good), both ends included as the GCS's checks take them.
+ */
+export function activeAt(zone: Pick<ZoneOut, "active_from" | "active_until">, at: Date): boolean {
+  const t = at.getTime();
+  if (zone.active_from && Date.parse(zone.active_from) > t) return false;
+  return !(zone.active_until && Date.parse(zone.active_until) < t);
+}

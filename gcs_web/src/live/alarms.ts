@@ -76,3 +76,30 @@ export class AlarmBook {
     return [...this.alarms.values()].sort((a, b) => a.raisedAt.getTime() - b.raisedAt.getTime());
   }
 }
+
+/** What PX4 does on a breach for each GF_ACTION (its failsafe's `fromGfActParam`). */
+const GF_ACTIONS: Record<number, string> = {
+  0: "takes no action",
+  1: "warns only",
+  2: "holds",
+  3: "returns home",
+  4: "terminates the flight",
+  5: "lands",
+};
+
+/**
+ * The alarm's text for an alarming event. A geofence breach names the zones the event body
+ * says were broken (`zones`, which the agent works out: PX4 itself never says which) and
+ * what PX4 does about it (`gf_action`); otherwise, and for other events, the event's message.
+ */
+export function eventAlarmMessage(
+  kind: EventAlarmKind,
+  message: string,
+  body: Readonly<Record<string, unknown>>,
+): string {
+  if (kind !== "geofence_breach") return message;
+  const zones = Array.isArray(body.zones) ? body.zones.filter((z): z is string => typeof z === "string" && !!z) : [];
+  if (!zones.length) return message;
+  const action = typeof body.gf_action === "number" ? GF_ACTIONS[body.gf_action] : undefined;
+  return `geofence breached at ${zones.join(", ")}${action ? `: PX4 ${action}` : ""}`;
+}

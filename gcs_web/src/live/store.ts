@@ -16,7 +16,7 @@ import type {
   Telemetry,
 } from "../generated/contracts";
 import { SampleWindow } from "../lib/stats";
-import { AlarmBook, isEventAlarm } from "./alarms";
+import { AlarmBook, eventAlarmMessage, isEventAlarm } from "./alarms";
 import type { LinkState } from "./socket";
 
 export interface VehicleLive {
@@ -135,7 +135,12 @@ export class LiveStore {
           break;
         case "event":
           if (isEventAlarm(msg.kind)) {
-            this.alarms.raiseEvent(msg.kind, msg.vehicle_id, msg.message, new Date(msg.ts));
+            this.alarms.raiseEvent(
+              msg.kind,
+              msg.vehicle_id,
+              eventAlarmMessage(msg.kind, msg.message, msg.body),
+              new Date(msg.ts),
+            );
             this.emitAlarms();
           } else if (msg.kind === "separation") {
             this.separation(msg);

@@ -1,6 +1,7 @@
 /**
  * Live map: every vehicle with heading, state colour and trail, each active route
- * with its numbered points and home pad, and a panel per vehicle beside the map.
+ * with its numbered points and home pad, and a panel per vehicle beside the map. Under them,
+ * the zones in force now and the known obstacles, drawn as on the planning map.
  * Opened on one vehicle (`#/live?vehicle=ID`, as the fleet screen does), the map centres
  * on it and highlights it and its panel.
  */
@@ -9,15 +10,22 @@ import L from "leaflet";
 import { endpoints } from "../api/endpoints";
 import type { Delivery } from "../api/types";
 import type { AppContext } from "../app";
+import { activeAt } from "../lib/zones";
 import type { Screen } from "../router";
 import { h, setChildren } from "../ui/dom";
 import { createBaseMap } from "../ui/map";
 import { RouteLayer } from "../ui/routeLayer";
 import { VehicleLayer } from "../ui/vehicleLayer";
 import { VehiclePanel } from "../ui/vehiclePanel";
+import { ZoneLayer } from "../ui/zoneLayer";
 
 /** The zoom a vehicle in focus is shown at, at least. */
 const FOCUS_ZOOM = 18;
+/**
+ * How often the zones are read again: a zone stored elsewhere, or one whose active window
+ * opens or closes, shows within this long (the live stream carries no zone changes).
+ */
+const ZONE_REFRESH_MS = 60_000;
 
 export class LiveScreen implements Screen {
   readonly el: HTMLElement;
@@ -26,6 +34,8 @@ export class LiveScreen implements Screen {
   private readonly actions = h("div", { class: "row" });
   private map: L.Map | null = null;
   private vehicles: VehicleLayer | null = null;
+  private zones: ZoneLayer | null = null;
+  private zoneTimer: number | undefined;
   private readonly panels = new Map<number, VehiclePanel>();
   private readonly routes = new Map<number, RouteLayer>();
   private readonly deliveries = new Map<number, Delivery | null>();
@@ -52,6 +62,10 @@ export class LiveScreen implements Screen {
   mounted(): void {
     const home = this.ctx.vehicles.all()[0]?.home;
     this.map = createBaseMap(this.mapEl, this.ctx.config, home ? [home.lat, home.lon] : undefined);
+    // Added before the vehicles and routes, so its shapes lie under them.
+    this.zones = new ZoneLayer(this.map);
+    void this.loadZones();
+    this.zoneTimer = window.setInterval(() => void this.loadZones(), ZONE_REFRESH_MS);
     this.vehicles = new VehicleLayer(
       this.map,
       this.ctx.store,
@@ -79,6 +93,9 @@ export class LiveScreen implements Screen {
 
   destroy(): void {
     for (const u of this.unsubscribe) u();
+    window.clearInterval(this.zoneTimer);
+    this.zones?.destroy();
+    this.zones = null;
     this.vehicles?.destroy();
     this.map?.remove();
   }
@@ -101,6 +118,18 @@ export class LiveScreen implements Screen {
     if (this.centreOn !== null && ids.has(this.centreOn)) this.centreFocus();
     this.fit();
     this.syncRoutes();
+  }
+
+  /** The zones in force now and the obstacles; on a failed read the last ones drawn stay. */
+  private async loadZones(): Promise<void> {
+    let page: Awaited<ReturnType<typeof endpoints.zones>>;
+    try {
+      page = await endpoints.zones(this.ctx.api);
+    } catch {
+      return;
+    }
+    const now = new Date();
+    this.zones?.show(page.items.filter((z) => activeAt(z, now)));
   }
 
   /** Frame the vehicles once: where they fly, else their home pads. */

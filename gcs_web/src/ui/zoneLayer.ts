@@ -40,10 +40,15 @@ export class ZoneLayer {
     this.editor.addTo(map);
   }
 
-  /** The stored zones; `selected` is outlined, and left out while `editing` (the editor draws it). */
+  /**
+   * The stored zones; `selected` is outlined, and left out while `editing` (the editor draws it).
+   * Keep-in areas go first, under the rest: an operating area drawn last would cover the zones
+   * inside it and take their hovers and clicks.
+   */
   show(zones: readonly ZoneOut[], selected: number | null = null, editing = false): void {
     this.group.clearLayers();
-    for (const zone of zones) {
+    const keepInFirst = [...zones].sort((a, b) => Number(b.kind === "keep_in") - Number(a.kind === "keep_in"));
+    for (const zone of keepInFirst) {
       if (editing && zone.id === selected) continue;
       const style: L.PathOptions = {
         color: ZONE_COLOURS[zone.kind],
