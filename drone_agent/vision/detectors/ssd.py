@@ -48,12 +48,14 @@ from drone_agent.vision.fisheye import FisheyeModel
 from drone_agent.vision.verifier import DEFAULT_VERIFIER_PATH, PadVerifier
 
 DEFAULT_MODEL_PATH = Path(__file__).resolve().parent.parent / "models" / "ssd_hpad.onnx"
-# The operating point, the lowest that keeps false detections within 1 per 1000 frames without a
-# pad on each of held-out seeds 0-2 (3000 frames each; checked on seed 3): a pad whose crop shows
-# the H's outline needs the verifier's 0.89, one without it 0.89 / 0.9 = 0.99. At 0.8 seed 1 had
-# 6 per 1000; the recall it costs is 0.83 -> 0.75.
-SCORE_THRESHOLD = 0.89
-NO_H_SHAPE_FACTOR = 0.9
+# The operating point (operating_point --seeds 0,1,2 --negatives 3000): the most recall whose false
+# detections on renders without a pad stay within 1 per 1000 frames, pooled with 95 % confidence
+# (1 in 3000 on each seed). No penalty for a box without the H's outline: real pads in fonts and
+# views the H fit does not take lost most of their detections to it (realset px4_pads: centre
+# recall 0.45 at factor 0.9 against 0.74 without), and the renders need none once the threshold
+# is this high.
+SCORE_THRESHOLD = 0.98
+NO_H_SHAPE_FACTOR = 1.0
 PRE_NMS_TOP = 200  # anchors that go into non-maximum suppression, best first
 # A candidate's least network score: a pad's box scores 0.4-0.9 where the verifier fails it,
 # the background's best 0.1-0.25 (landing bench, bare H with a border at 1.5-5.5 m).

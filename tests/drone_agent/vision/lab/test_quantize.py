@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from drone_agent.vision.anchors import iou_matrix
-from drone_agent.vision.detectors.ssd import SsdDetector
+from drone_agent.vision.detectors.ssd import SCORE_THRESHOLD, SsdDetector
 from drone_agent.vision.fisheye import CameraCalibration
 from drone_agent.vision.lab.dataset import SceneSampler
 from drone_agent.vision.lab.quantize import quantize_verifier
@@ -21,7 +21,7 @@ from drone_agent.vision.verifier import (
     int8_path,
 )
 
-THRESHOLD = 0.89  # the detector's operating point
+THRESHOLD = SCORE_THRESHOLD  # the detector's operating point
 
 
 @pytest.fixture(scope="module")
