@@ -40,11 +40,13 @@ AREA = "operating area"
 #: north/east metres from home: its west edge 70 m west of the home pad.
 WEST_EDGE_E_M = -70.0
 AREA_NE_M = ((-40.0, WEST_EDGE_E_M), (-40.0, 130.0), (130.0, 130.0), (130.0, WEST_EDGE_E_M))
-#: The pilot's "go to": 80 m beyond the west edge, 35 m up. Above PX4's RTL_RETURN_ALT (30 m)
+#: The pilot's "go to": 180 m beyond the west edge, 35 m up. Farther than NAV_ACC_RAD +
+#: NAV_LOITER_RAD (82 m) from the edge: nearer, PX4's Hold counts the go-to's point as a loiter
+#: it is established on and flies on to it (checked on PX4 SITL). Above PX4's RTL_RETURN_ALT (30 m)
 #: the return starts home at once: below it, PX4's return first climbs where it holds, on the
 #: edge, and as the estimate wanders back in and out PX4 sees a new breach and holds again
 #: (PX4 main: the breach clears when the position is back inside, the next crossing is new).
-TARGET_NE_M = (40.0, -150.0)
+TARGET_NE_M = (40.0, -250.0)
 TARGET_UP_M = 35.0
 BREACH_TEXT = "Geofence: approaching or outside geofence"
 GF_ACTION_HOLD = 2  # the agent's default fence.breach_action

@@ -17,6 +17,14 @@ As PX4 main (v1.17) does it (``navigator/geofence.cpp``, ``Navigator::geofence_b
   2 Hold (loiter where the vehicle is, not at its braking point), 3 Return, 4 flight
   termination (motors off: the vehicle falls), 5 Land, each with "Failsafe activated".
   PX4 clears hold/return/land on the next mode change; termination never clears.
+* Hold keeps a loiter the vehicle is "established on" (``is_established_on_loiter``: a loiter
+  setpoint within NAV_ACC_RAD + NAV_LOITER_RAD, 80 m for a fixed wing's orbit): a multicopter
+  flying a go-to (a reposition in Hold) to a point within ~80 m flies on to it, through the
+  zone. Checked against PX4 SITL (SIH): it does.
+* Return and Land wait COM_FAIL_ACT_T (5 s) in Hold first (``FailsafeBase``, the user takeover
+  ``Auto`` every geofence action but Hold and termination has): "Failsafe activated: entering
+  Hold for 5 seconds", then "Failsafe activated" and the action; a mode change by the operator
+  or the breach clearing meanwhile cancels it.
 """
 
 from __future__ import annotations
@@ -172,6 +180,7 @@ class Geofence:
         self.terminated = False
         self.breaches: list[dict[str, float | int | str]] = []
         self._next_check_s = 0.0
+        self._delayed: tuple[NavState, float] | None = None  # the action and when it starts
 
     def replace(self, items: list[MissionItem]) -> bool:
         """Load an uploaded fence; False (and no fence) when it cannot be read."""
@@ -208,6 +217,7 @@ class Geofence:
         what = self.violation(ctx) if action != 0 else None
         rising = what is not None and not self.breached
         self.breached = what is not None
+        self._delayed_action(ctx, commander)
         if not rising or not ctx.armed or ctx.landed:
             return
         assert what is not None
@@ -220,12 +230,48 @@ class Geofence:
         state = _ACTIONS.get(action)
         if state is None and action != _TERMINATE:
             return  # 1, and any value PX4 does not know: a warning
-        self.say(mav.MAV_SEVERITY_CRITICAL, "Failsafe activated")
         if state is None:
+            self.say(mav.MAV_SEVERITY_CRITICAL, "Failsafe activated")
             self.terminated = True
             commander.disarm(ctx, forced=True, reason="flight termination (geofence)")
             return
+        hold = state is NavState.AUTO_LOITER
+        delay = self.params["COM_FAIL_ACT_T"]
+        if not hold and delay > 0.1:
+            self.say(
+                mav.MAV_SEVERITY_CRITICAL,
+                f"Failsafe activated: entering Hold for {int(delay + 0.5)} seconds",
+            )
+            self._delayed = (state, ctx.time_s + delay)
+            if commander.nav_state is not NavState.AUTO_LOITER:  # Hold where it brakes
+                commander.set_mode(NavState.AUTO_LOITER, ctx)
+            return
+        self.say(mav.MAV_SEVERITY_CRITICAL, "Failsafe activated")
+        if hold and self._established(commander, navigator, ctx):
+            return  # PX4 loiters on at the loiter it is established on: a go-to flies on
         commander.set_mode(state, ctx)
-        if state is NavState.AUTO_LOITER:
+        if hold:
             # PX4 repositions to where the breach was seen, not to the Hold's braking point.
             navigator.reposition = Reposition(n, e, ctx.alt_amsl, math.nan, math.nan)
+
+    def _established(self, commander: Commander, navigator: Navigator, ctx: FlightContext) -> bool:
+        """PX4's ``is_established_on_loiter`` for the setpoint Hold flies now: a reposition's point
+        within NAV_ACC_RAD + |NAV_LOITER_RAD| of the vehicle."""
+        r = navigator.reposition
+        if commander.nav_state is not NavState.AUTO_LOITER or r is None:
+            return False
+        reach = self.params["NAV_ACC_RAD"] + abs(self.params["NAV_LOITER_RAD"])
+        return ctx.horizontal_distance_m(r.north_m, r.east_m) <= reach
+
+    def _delayed_action(self, ctx: FlightContext, commander: Commander) -> None:
+        """Start the action COM_FAIL_ACT_T held back, unless the breach cleared or the operator
+        changed modes meanwhile."""
+        if self._delayed is None:
+            return
+        state, due_s = self._delayed
+        if not self.breached or commander.nav_state is not NavState.AUTO_LOITER or not ctx.armed:
+            self._delayed = None
+        elif ctx.time_s >= due_s:
+            self._delayed = None
+            self.say(mav.MAV_SEVERITY_CRITICAL, "Failsafe activated")
+            commander.set_mode(state, ctx)

@@ -61,6 +61,7 @@ PX4_PARAMS: tuple[ParamDef, ...] = (
     _i("COM_ARM_WO_GPS", 1),
     _f("COM_DISARM_LAND", 2.0),
     _f("COM_DISARM_PRFLT", 10.0),
+    _f("COM_FAIL_ACT_T", 5.0),
     _i("COM_DL_LOSS_T", 10),
     _i("COM_HOME_EN", 1),
     _i("COM_LOW_BAT_ACT", 2),  # PX4 SITL rcS: land on critical
@@ -112,6 +113,7 @@ PX4_PARAMS: tuple[ParamDef, ...] = (
     _f("MPC_Z_V_AUTO_UP", 3.0),
     _f("NAV_ACC_RAD", 2.0),  # rc.mc_defaults
     _i("NAV_DLL_ACT", 0),
+    _f("NAV_LOITER_RAD", 80.0),  # a fixed-wing parameter, but the navigator's loiter test reads it
     _f("NAV_MC_ALT_RAD", 0.8),
     _i("NAV_RCL_ACT", 2),
     _i("PD_GRIPPER_EN", 1),  # the cargo box's release (PX4 default 0: no gripper)

@@ -46,6 +46,7 @@ class MavlinkEndpoint:
         self.links = [MavlinkLink(cfg, self.system_id, self._on_message) for cfg in links]
         self._schedules = {id(link): Schedule(link.config.mode) for link in self.links}
         self._missions = {id(link): MissionProtocol(vehicle, link) for link in self.links}
+        self._text_id = 0  # STATUSTEXT.id of the next text, as PX4 counts them from 0
 
     async def open(self) -> None:
         for link in self.links:
@@ -57,6 +58,16 @@ class MavlinkEndpoint:
 
     # ----------------------------------------------------------------- outgoing
 
+    def _statustext(self, severity: int, text: str) -> list[mav.MAVLink_statustext_message]:
+        """A text as PX4's STATUSTEXT stream sends it: every text a new ``id``, one longer than the
+        field's 50 bytes in 50-byte chunks counted by ``chunk_seq`` (MAVSDK joins them)."""
+        text_id, self._text_id = self._text_id, (self._text_id + 1) % 65536
+        data = text.encode()
+        return [
+            mav.MAVLink_statustext_message(severity, data[i : i + 50], text_id, seq)
+            for seq, i in enumerate(range(0, max(len(data), 1), 50))
+        ]
+
     def tick(self) -> None:
         """Send what is due at the vehicle's current (simulated) time."""
         v = self.v
@@ -65,9 +76,11 @@ class MavlinkEndpoint:
         v.texts.clear()
         acks = list(v.acks)
         v.acks.clear()
+        chunked = [self._statustext(severity, text) for severity, text in texts]
         for link in self.links:
-            for severity, text in texts:
-                link.send(mav.MAVLink_statustext_message(severity, text.encode()[:50], 0, 0))
+            for chunks in chunked:
+                for chunk in chunks:
+                    link.send(chunk)
             for ack in acks:
                 if ack.target_system == 0:
                     continue  # answers to the vehicle's own commands (a mission's DO_GRIPPER) stay on board
