@@ -142,7 +142,13 @@ async def test_four_vehicles_deliver_at_once_through_dispatch_and_keep_separatio
                         gcs,
                         f"fleet-{name}",
                         home=at(projection, leg.home_ne_m, origin.alt_amsl),
-                        sim_args=["--no-camera", "--truth-log", str(logs[name])],
+                        # Position landings on pads without markers: with the receiver's
+                        # noise one lands 0.5 m off now and then and the drop is a no-go.
+                        # The subject here is dispatch and separation, not the landing.
+                        sim_args=[
+                            *("--no-camera", "--gps-noise", "0", "--gps-drift", "0"),
+                            *("--truth-log", str(logs[name])),
+                        ],
                         camera=None,
                     )  # fmt: skip
                     for name, leg in LAYOUT.items()

@@ -119,8 +119,11 @@ def test_the_live_map_shows_the_zones_in_force_under_the_vehicles_and_names_a_br
             Number(getComputedStyle(document.querySelector(`.leaflet-${p}-pane`)).zIndex))"""
     )
     assert panes[0] < panes[1], panes
-    keep_out.hover()
-    expect(page.locator(".leaflet-tooltip")).to_contain_text("hospital helipad (keep-out zone")
+    # The live map follows the vehicle, so the shape is never still for a pointer: the event.
+    keep_out.dispatch_event("mouseover")
+    expect(
+        page.locator(".leaflet-tooltip", has_text="hospital helipad (keep-out zone")
+    ).to_be_visible()
 
     breach = Event(
         seq=10_000,
