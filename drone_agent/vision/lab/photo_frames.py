@@ -13,6 +13,7 @@ the validation sets' photos.
 
 from __future__ import annotations
 
+import hashlib
 from pathlib import Path
 
 import cv2
@@ -41,6 +42,12 @@ def photo_paths(folder: Path) -> list[Path]:
     if not paths:
         raise ValueError(f"no photos in {folder}")
     return paths
+
+
+def photo_set_key(folder: Path) -> str:
+    """Names the photo set in cache file names: another set of photos makes other frames."""
+    names = "\n".join(p.name for p in photo_paths(folder))
+    return f"photos{hashlib.sha256(names.encode()).hexdigest()[:8]}"
 
 
 class PhotoScenes:

@@ -37,7 +37,7 @@ from drone_agent.vision.lab.train_model import (
     load_onnx_weights,
     restore_norms,
 )
-from drone_agent.vision.lab.training_options import parse_positive, training_parser
+from drone_agent.vision.lab.training_options import parse_positive, recorded_path, training_parser
 
 MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
 DEFAULT_MODEL = MODELS_DIR / "ssd_hpad.onnx"
@@ -168,10 +168,10 @@ def train(args: argparse.Namespace) -> dict[str, object]:
         },
         "width_multiplier": args.width,
         "seed": args.seed,
-        "init": args.init,
+        "init": recorded_path(args.init),
         "min_positives": args.min_positives,
         "samples": args.samples,
-        "photos": args.photos if args.photo_samples else None,
+        "photos": recorded_path(args.photos) if args.photo_samples else None,
         "photo_samples": args.photo_samples,
         "data_seeds": args.data_seeds or [args.seed],
         "hard_from": args.hard_from,

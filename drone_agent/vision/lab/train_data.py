@@ -8,7 +8,6 @@ the anchors.
 
 from __future__ import annotations
 
-import hashlib
 import math
 from pathlib import Path
 
@@ -20,7 +19,7 @@ from drone_agent.sim.camera.effects import line_kernel
 from drone_agent.vision.anchors import anchors_as_corners, iou_matrix, match
 from drone_agent.vision.fisheye import CameraCalibration
 from drone_agent.vision.lab.dataset import RENDER_VERSION, SceneSampler, resize_for_net
-from drone_agent.vision.lab.photo_frames import PhotoScenes, photo_paths
+from drone_agent.vision.lab.photo_frames import PhotoScenes, photo_set_key
 from drone_agent.vision.lab.progress import Progress
 
 CACHE_DIR = Path("data") / "vision"
@@ -69,8 +68,7 @@ def _chunk(
     if photos is None:
         name = f"train-r{RENDER_VERSION}-seed{seed}-chunk{k}-n{n}-s{size}.npz"
     else:
-        names = "\n".join(p.name for p in photo_paths(photos))
-        name = f"photos{hashlib.sha256(names.encode()).hexdigest()[:8]}-seed{seed}-chunk{k}-n{n}-s{size}.npz"
+        name = f"{photo_set_key(photos)}-seed{seed}-chunk{k}-n{n}-s{size}.npz"
     path = cache_dir / name
     if path.exists():
         with np.load(path) as z:

@@ -45,11 +45,11 @@ from torch import nn
 from drone_agent.vision.detectors.ssd import DEFAULT_MODEL_PATH, SsdDetector
 from drone_agent.vision.fisheye import CameraCalibration
 from drone_agent.vision.lab.dataset import RENDER_VERSION, SceneSampler
-from drone_agent.vision.lab.photo_frames import PhotoScenes, photo_paths
+from drone_agent.vision.lab.photo_frames import PhotoScenes, photo_set_key
 from drone_agent.vision.lab.progress import Progress
 from drone_agent.vision.lab.quantize import CALIBRATION_FRAMES, quantize_verifier
 from drone_agent.vision.lab.train_model import fold_frozen_norms, load_onnx_weights, restore_norms
-from drone_agent.vision.lab.training_options import parse_positive, training_parser
+from drone_agent.vision.lab.training_options import parse_positive, recorded_path, training_parser
 from drone_agent.vision.verifier import (
     BOX_SCALE,
     CROP_CONTEXT,
@@ -132,9 +132,7 @@ class CropSource:
         """Names the cache: crops cut by another SSD (other proposals) are other crops."""
         ssd = hashlib.sha256(self.ssd_path.read_bytes()).hexdigest()[:8]
         if self.photos is not None:
-            names = "\n".join(p.name for p in photo_paths(self.photos))
-            photos = hashlib.sha256(names.encode()).hexdigest()[:8]
-            return f"photos{photos}-seed{self.seed}-ssd{ssd}-c{CROP_SIZE}"
+            return f"{photo_set_key(self.photos)}-seed{self.seed}-ssd{ssd}-c{CROP_SIZE}"
         return f"r{RENDER_VERSION}-seed{self.seed}-conf{self.confusables}-ssd{ssd}-c{CROP_SIZE}"
 
 
@@ -363,10 +361,10 @@ def train(args: argparse.Namespace) -> dict[str, object]:
         "seed": args.seed,
         "frames": args.frames,
         "confusables": args.confusables,
-        "photos": str(args.photos) if args.photo_frames else None,
+        "photos": recorded_path(args.photos) if args.photo_frames else None,
         "photo_frames": args.photo_frames,
         "photo_crops": photo_source.key if args.photo_frames else None,
-        "init": args.init,
+        "init": recorded_path(args.init),
         "ssd": source.key,
         "crops": int(n),
         "positives": int((y_all == 1).sum()),

@@ -21,6 +21,21 @@ def has_bf16_matmul(cpuinfo: Path = Path("/proc/cpuinfo")) -> bool:
     return bool(flags & {"amx_bf16", "avx512_bf16"})
 
 
+REPO_ROOT = Path(__file__).resolve().parents[3]
+
+
+def recorded_path(path: str | Path | None) -> str | None:
+    """A path as a model's record keeps it: relative to the repository where it lies inside
+    it, so that the record reads the same on every checkout."""
+    if path is None or path == "":
+        return None
+    resolved = Path(path).resolve()
+    try:
+        return resolved.relative_to(REPO_ROOT).as_posix()
+    except ValueError:
+        return str(path)
+
+
 def training_parser(
     doc: str | None, frames: tuple[str, int], epochs: int, batch: int, out: Path
 ) -> argparse.ArgumentParser:

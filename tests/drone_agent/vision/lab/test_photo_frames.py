@@ -10,7 +10,12 @@ import cv2
 import numpy as np
 import pytest
 
-from drone_agent.vision.lab.photo_frames import DEFAULT_PHOTOS, PhotoScenes, photo_paths
+from drone_agent.vision.lab.photo_frames import (
+    DEFAULT_PHOTOS,
+    PhotoScenes,
+    photo_paths,
+    photo_set_key,
+)
 from drone_agent.vision.lab.realset import compose
 
 REALSET = Path(compose.__file__).resolve().parent
@@ -87,3 +92,16 @@ def test_the_training_photos_are_none_of_the_validation_photos() -> None:
 def test_an_empty_photo_folder_is_refused(tmp_path: Path) -> None:
     with pytest.raises(ValueError, match="no photos"):
         PhotoScenes(tmp_path, 0)
+
+
+def test_the_photo_set_key_changes_with_the_set_of_photos(tmp_path: Path) -> None:
+    """Cached frames are named by the set: one photo more or less must not reuse the cache."""
+    some = tmp_path / "some"
+    some.mkdir()
+    for src in photo_paths(DEFAULT_PHOTOS)[:3]:
+        shutil.copy(src, some / src.name)
+    key = photo_set_key(some)
+    assert key.startswith("photos") and key == photo_set_key(some)
+    assert key != photo_set_key(DEFAULT_PHOTOS)
+    (some / photo_paths(some)[0].name).unlink()
+    assert photo_set_key(some) != key

@@ -127,7 +127,9 @@ def test_a_verifier_continued_from_the_committed_one_on_photo_frames_starts_wher
     )
     record = json.loads(out.with_suffix(".json").read_text())
     assert record["photo_frames"] == 8 and record["photo_crops"].startswith("photos")
-    assert record["init"] == str(FLOAT_VERIFIER_PATH)
+    # Paths inside the repository are recorded from its root: the record reads the same anywhere.
+    assert record["init"] == "drone_agent/vision/models/h_verifier.onnx"
+    assert record["photos"] == "drone_agent/vision/lab/backgrounds/px4_train"
     crops = np.random.default_rng(0).random((16, 3, 48, 48), dtype=np.float32)
     ran = [
         ort.InferenceSession(str(m)).run(None, {"crops": crops}) for m in (out, FLOAT_VERIFIER_PATH)
@@ -141,7 +143,8 @@ def test_the_ssd_recipe_takes_frames_of_real_photos(tmp_path: Path) -> None:
     out = tmp_path / "a.onnx"
     _train_ssd(out, tmp_path / "cache", "--photo-samples", "16")
     record = json.loads(out.with_suffix(".json").read_text())
-    assert record["photo_samples"] == 16 and record["photos"]
+    assert record["photo_samples"] == 16
+    assert record["photos"] == "drone_agent/vision/lab/backgrounds/px4_train"
     assert record["steps_done"] == 4  # 48 renders and 16 photo frames, 16 a batch
     assert list((tmp_path / "cache").glob("photos*-n16-s300.npz"))
 
