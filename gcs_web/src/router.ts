@@ -2,6 +2,7 @@
 
 import type { AppContext } from "./app";
 import { DeliveryScreen } from "./screens/delivery";
+import { DispatchScreen } from "./screens/dispatch";
 import { FleetScreen } from "./screens/fleet";
 import { HistoryScreen } from "./screens/history";
 import { HistoryDetailScreen } from "./screens/historyDetail";
@@ -22,6 +23,7 @@ export const NAV = [
   { hash: "#/live", label: "Live map", actOnly: false },
   { hash: "#/fleet", label: "Fleet", actOnly: false },
   { hash: "#/parcels", label: "Parcels", actOnly: false },
+  { hash: "#/dispatch", label: "Dispatch", actOnly: false },
   { hash: "#/deliveries/new", label: "New delivery", actOnly: true },
   { hash: "#/history", label: "History", actOnly: false },
 ];
@@ -34,6 +36,7 @@ const ROUTES: { pattern: RegExp; nav: string; create: Factory }[] = [
   },
   { pattern: /^#\/fleet$/, nav: "#/fleet", create: (ctx) => new FleetScreen(ctx) },
   { pattern: /^#\/parcels$/, nav: "#/parcels", create: (ctx) => new ParcelsScreen(ctx) },
+  { pattern: /^#\/dispatch$/, nav: "#/dispatch", create: (ctx) => new DispatchScreen(ctx) },
   {
     pattern: /^#\/deliveries\/new(?:\?parcel=(?<parcel>\d+))?$/,
     nav: "#/deliveries/new",

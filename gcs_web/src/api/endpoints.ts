@@ -1,11 +1,13 @@
 /** Every REST path the UI calls, in one place (gcs_server/api/routes). */
 
 import type {
+  ApplyRequest,
   DeliveryCreate,
   FleetVehicle,
   GeoPoint,
   OperatorAction,
   OpsStatusUpdate,
+  PadCreate,
   PageZoneOut,
   RoutePlanIn,
   ZoneImportOut,
@@ -17,11 +19,15 @@ import type {
   Command,
   Delivery,
   DeliveryDetail,
+  DispatchApplied,
+  DispatchPlan,
   LoginOut,
+  Pad,
   PageDeliverySummary,
   PageParcelOut,
   PageVehicleOut,
   Parcel,
+  QueuedParcel,
   RouteCheckOut,
   SnapshotRequested,
   StartOut,
@@ -71,6 +77,16 @@ export const endpoints = {
   /** A QGroundControl .plan's fence stored as zones; its mission, if any, comes back as points. */
   importFence: (api: Api, document: unknown) => api.post<ZoneImportOut>("/api/zones/import/plan", document),
   fencePlan: "/api/zones/export/plan",
+
+  /** Registered destination pads, by name; operators and admins add them. */
+  pads: (api: Api) => api.get<Pad[]>("/api/pads"),
+  createPad: (api: Api, body: PadCreate) => api.post<Pad>("/api/pads", body),
+  /** Registered parcels with a pad, waiting for a vehicle: by priority, then age. */
+  dispatchQueue: (api: Api) => api.get<QueuedParcel[]>("/api/dispatch/queue"),
+  /** A proposal for every queued parcel (nothing created). Operators and admins. */
+  planDispatch: (api: Api) => api.post<DispatchPlan>("/api/dispatch/plan", {}),
+  /** Creates the planned deliveries of the assignments given: all of them, or none (409/422). */
+  applyDispatch: (api: Api, body: ApplyRequest) => api.post<DispatchApplied>("/api/dispatch/apply", body),
 
   requestSnapshot: (api: Api, vehicleId: number) => api.post<SnapshotRequested>(`/api/vehicles/${vehicleId}/snapshot`),
 
