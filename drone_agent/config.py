@@ -77,7 +77,19 @@ class FlightSettings(_Section):
         description="L(dp): hover this far above the point before landing",
     )
     acceptance_radius_m: float = Field(
-        default=1.0, gt=0, le=20, description="waypoint acceptance radius"
+        default=1.0,
+        gt=0,
+        le=20,
+        description="acceptance radius of the approach point over dp_n, where the landing starts",
+    )
+    # PX4 accepts a waypoint only within this horizontally and NAV_MC_ALT_RAD vertically at
+    # once. PX4 main's trajectory (PX4-Autopilot#28507) swings the altitude by metres on a leg
+    # whose next item is at another height, so at 1 m a windy leg's waypoint can be missed.
+    waypoint_acceptance_radius_m: float = Field(
+        default=3.0,
+        gt=0,
+        le=20,
+        description="acceptance radius of the route's waypoints between dp_1 and dp_n",
     )
     cruise_speed_m_s: float = Field(
         default=8.0, gt=0, le=25, description="planning speed for the battery estimate"

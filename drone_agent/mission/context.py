@@ -47,6 +47,7 @@ class Delivery:
             "takeoff_height_m": f.takeoff_height_m,
             "approach_height_m": f.approach_height_m,
             "acceptance_radius_m": f.acceptance_radius_m,
+            "waypoint_acceptance_radius_m": f.waypoint_acceptance_radius_m,
         }
         return cls(
             assignment=assignment,

@@ -71,8 +71,17 @@ def mission_items(
     takeoff_height_m: float,
     approach_height_m: float,
     acceptance_radius_m: float,
+    waypoint_acceptance_radius_m: float | None = None,
 ) -> list[MissionItem]:
-    """The autopilot mission for M or R; the final L becomes its approach point."""
+    """The autopilot mission for M or R; the final L becomes its approach point.
+
+    The route's waypoints take ``waypoint_acceptance_radius_m`` (default: the approach
+    point's ``acceptance_radius_m``): a vehicle passes them, it stops only at the approach."""
+    passing = (
+        acceptance_radius_m
+        if waypoint_acceptance_radius_m is None
+        else waypoint_acceptance_radius_m
+    )
     items: list[MissionItem] = []
     for step in steps:
         if step.kind is StepKind.TAKEOFF:
@@ -83,7 +92,7 @@ def mission_items(
             )
             items.append(MissionItem(NavCommand.TAKEOFF, target, acceptance_radius_m))
         elif step.kind is StepKind.WAYPOINT:
-            items.append(MissionItem(NavCommand.WAYPOINT, step.point, acceptance_radius_m))
+            items.append(MissionItem(NavCommand.WAYPOINT, step.point, passing))
         else:
             items.append(
                 MissionItem(

@@ -72,6 +72,19 @@ def test_items_keep_amsl_and_put_takeoff_and_approach_above_their_points() -> No
     assert [i.point.alt_amsl for i in back] == [94.0, 105.0, 110.0, 80.0]
 
 
+def test_the_route_waypoints_are_passed_wider_than_the_approach_point() -> None:
+    """A waypoint between dp_1 and dp_n is flown past; the approach point over dp_n is where
+    the landing starts, so only it keeps the tight radius."""
+    items = mapping.mission_items(
+        mapping.outbound(DP),
+        takeoff_height_m=10,
+        approach_height_m=8,
+        acceptance_radius_m=1.0,
+        waypoint_acceptance_radius_m=3.0,
+    )
+    assert [i.acceptance_radius_m for i in items[1:]] == [3.0, 3.0, 1.0]
+
+
 def test_path_length_adds_the_legs() -> None:
     a = GeoPoint(lat=0.0, lon=0.0, alt_amsl=0.0)
     items = mapping.mission_items(
