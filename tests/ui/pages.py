@@ -69,3 +69,10 @@ def hold_press(page: Page, name: str, seconds: float = 1.8) -> None:
     page.mouse.down()
     page.wait_for_timeout(seconds * 1000)
     page.mouse.up()
+
+
+def open_screen(page: Page, label: str, hash_: str) -> Page:
+    """Open a screen from the nav by its link's ``label`` and wait for its address."""
+    page.get_by_role("navigation", name="Screens").get_by_role("link", name=label).click()
+    expect(page).to_have_url(re.compile(rf"{re.escape(hash_)}$"))
+    return page

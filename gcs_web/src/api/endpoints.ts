@@ -9,6 +9,7 @@ import type {
   OpsStatusUpdate,
   PadCreate,
   PageZoneOut,
+  ParcelUpdate,
   RoutePlanIn,
   ZoneImportOut,
   ZoneIn,
@@ -45,6 +46,8 @@ export const endpoints = {
 
   parcels: (api: Api, query: Query) => api.get<PageParcelOut>("/api/parcels", query),
   createParcel: (api: Api, body: Record<string, unknown>) => api.post<Parcel>("/api/parcels", body),
+  /** Only the fields given change; refused (409) once the parcel is in the air or finished. */
+  updateParcel: (api: Api, id: number, body: ParcelUpdate) => api.request<Parcel>("PATCH", `/api/parcels/${id}`, body),
   cancelParcel: (api: Api, id: number) => api.post<Parcel>(`/api/parcels/${id}/cancel`),
 
   vehicles: (api: Api) => api.get<PageVehicleOut>("/api/vehicles", { limit: 500 }),

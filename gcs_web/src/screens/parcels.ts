@@ -1,11 +1,26 @@
-/** Parcels: register (errors next to their fields), list, search, cancel. */
+/**
+ * Parcels: register (errors next to their fields), list, search, cancel. A parcel given a
+ * destination pad waits in the dispatch queue (the Dispatch screen), most urgent first by
+ * its priority; an operator changes both on a parcel the queue can still take.
+ */
 
 import { ApiError } from "../api/client";
 import { endpoints } from "../api/endpoints";
-import type { Parcel } from "../api/types";
+import type { Pad, Parcel } from "../api/types";
 import type { AppContext } from "../app";
 import { type ParcelStatus, ParcelStatusValues } from "../generated/contracts";
 import { fmtDateTime, humanize } from "../lib/format";
+import {
+  canEditDispatch,
+  dispatchCells,
+  dispatchChanges,
+  dispatchFields,
+  isQueued,
+  type Option,
+  PRIORITY,
+  padOptions,
+  queueNote,
+} from "../lib/parcels";
 import type { Screen } from "../router";
 import { confirmDialog } from "../ui/dialog";
 import { h, setChildren } from "../ui/dom";
@@ -14,6 +29,35 @@ import { PagedTable } from "../ui/pagedTable";
 
 const STATUSES = ["", ...ParcelStatusValues];
 const CANCELLABLE: ReadonlySet<ParcelStatus> = new Set(["registered", "assigned"]);
+const COLUMNS = [
+  "Tracking",
+  "Recipient",
+  "Address",
+  "Weight",
+  "Destination pad",
+  "Priority",
+  "Status",
+  "Registered",
+  "",
+];
+
+function fillSelect(select: HTMLSelectElement, options: readonly Option[], selected: string): void {
+  setChildren(select, ...options.map((o) => h("option", { value: o.value, selected: o.value === selected }, o.label)));
+  select.value = selected;
+}
+
+function priorityInput(value: number): HTMLInputElement {
+  return input("number", { step: 1, min: PRIORITY.min, max: PRIORITY.max, value });
+}
+
+/** A number field's text, or "?" when the browser could not read it (its value is then ""). */
+function rawNumber(el: HTMLInputElement | HTMLSelectElement | HTMLTextAreaElement): string {
+  return el instanceof HTMLInputElement && el.validity.badInput ? "?" : el.value;
+}
+
+function problem(err: unknown): string {
+  return err instanceof Error ? err.message : String(err);
+}
 
 export class ParcelsScreen implements Screen {
   readonly el: HTMLElement;
@@ -29,12 +73,16 @@ export class ParcelsScreen implements Screen {
   );
   private readonly list: PagedTable<Parcel>;
   private readonly notice = h("div", { role: "status" });
+  private readonly padSelect = h("select", {});
+  private pads = new Map<number, Pad>();
+  /** The open pad-and-priority editor, one at a time: its parcel and its table row. */
+  private editing: { id: number; row: HTMLElement } | null = null;
   private debounce: ReturnType<typeof setTimeout> | undefined;
 
   constructor(private readonly ctx: AppContext) {
     this.list = new PagedTable<Parcel>({
       label: "Parcels",
-      columns: ["Tracking", "Recipient", "Address", "Weight", "Status", "Registered", ""],
+      columns: COLUMNS,
       empty: "no parcels",
       previous: "‹ Previous",
       next: "Next ›",
@@ -63,7 +111,21 @@ export class ParcelsScreen implements Screen {
   }
 
   mounted(): void {
-    void this.list.load();
+    // The pads first: the list shows each parcel's pad by name.
+    void this.loadPads().then(() => this.list.load());
+  }
+
+  private async loadPads(): Promise<void> {
+    try {
+      const pads = await endpoints.pads(this.ctx.api);
+      this.pads = new Map(pads.map((p) => [p.id, p]));
+    } catch (err) {
+      setChildren(
+        this.notice,
+        h("p", { class: "card problem" }, `The destination pads cannot be read: ${problem(err)}`),
+      );
+    }
+    fillSelect(this.padSelect, padOptions([...this.pads.values()]), this.padSelect.value);
   }
 
   destroy(): void {
@@ -87,6 +149,13 @@ export class ParcelsScreen implements Screen {
       f.field("sender_name", "Sender name", input("text"), "optional"),
       f.field("sender_phone", "Sender phone", input("tel"), "optional"),
       f.field("description", "Description", input("text"), "optional"),
+      f.field("destination_pad_id", "Destination pad", this.padSelect, "a pad queues it for dispatch"),
+      f.field(
+        "priority",
+        "Priority",
+        priorityInput(PRIORITY.default),
+        `${PRIORITY.min}…${PRIORITY.max}; higher goes first`,
+      ),
       h("div", { class: "field" }, h("span", {}, " "), submit),
     );
     form.addEventListener("submit", async (e) => {
@@ -101,7 +170,9 @@ export class ParcelsScreen implements Screen {
           h(
             "p",
             { class: "card" },
-            `Registered parcel ${parcel.tracking_code}. `,
+            `Registered parcel ${parcel.tracking_code}. ${queueNote(parcel, this.pads)} `,
+            isQueued(parcel) ? h("a", { href: "#/dispatch" }, "Open Dispatch") : null,
+            isQueued(parcel) ? " or " : null,
             h("a", { href: `#/deliveries/new?parcel=${parcel.id}` }, "Plan its delivery"),
           ),
         );
@@ -136,11 +207,28 @@ export class ParcelsScreen implements Screen {
       }
       out[name] = Number(raw);
     }
-    return out;
+    return {
+      ...out,
+      ...dispatchFields(this.fields.value("destination_pad_id"), rawNumber(this.fields.control("priority"))),
+    };
   }
 
   private row(p: Parcel): HTMLElement {
     const actions: HTMLElement[] = [];
+    if (this.ctx.canAct && canEditDispatch(p.status)) {
+      actions.push(
+        h(
+          "button",
+          {
+            type: "button",
+            class: "btn",
+            "aria-label": `Pad & priority of ${p.tracking_code}`,
+            onclick: (e: Event) => this.edit(p, (e.currentTarget as HTMLElement).closest("tr")),
+          },
+          "Pad & priority",
+        ),
+      );
+    }
     if (this.ctx.canAct && p.status === "registered") {
       actions.push(h("a", { class: "btn", href: `#/deliveries/new?parcel=${p.id}` }, "Plan delivery"));
     }
@@ -158,17 +246,75 @@ export class ParcelsScreen implements Screen {
         ),
       );
     }
+    const cells = dispatchCells(p, this.pads);
     return h(
       "tr",
       { "data-parcel": p.tracking_code },
       h("td", {}, h("strong", {}, p.tracking_code), p.description ? h("div", { class: "muted" }, p.description) : null),
       h("td", {}, p.recipient_name, h("div", { class: "muted" }, p.recipient_phone)),
       h("td", {}, p.recipient_address),
-      h("td", {}, `${p.weight_kg} kg`),
+      h("td", { "data-field": "weight" }, `${p.weight_kg} kg`),
+      h("td", { "data-field": "pad", title: queueNote(p, this.pads) }, cells.pad),
+      h("td", { "data-field": "priority" }, cells.priority),
       h("td", {}, h("span", { class: `badge ${p.status}` }, humanize(p.status))),
       h("td", {}, fmtDateTime(p.created_at)),
-      h("td", {}, h("div", { class: "row" }, ...actions)),
+      h("td", {}, h("div", { class: "row actions" }, ...actions)),
     );
+  }
+
+  /** The pad-and-priority editor under the parcel's row; a second press closes it. */
+  private edit(p: Parcel, row: Element | null): void {
+    const open = this.editing?.row.isConnected ? this.editing : null;
+    this.closeEditor();
+    if (!row || open?.id === p.id) return;
+    const f = new FormFields();
+    const pad = h("select", {});
+    const current = p.destination_pad_id;
+    fillSelect(pad, padOptions([...this.pads.values()], current), current === null ? "" : String(current));
+    const priority = priorityInput(p.priority);
+    const save = h("button", { type: "submit", class: "btn primary" }, "Save");
+    const close = h("button", { type: "button", class: "btn", onclick: () => this.closeEditor() }, "Close");
+    const form = h(
+      "form",
+      { class: "grid", "aria-label": `Pad and priority of ${p.tracking_code}`, novalidate: true },
+      f.field("destination_pad_id", "Destination pad", pad),
+      f.field("priority", "Priority", priority, `${PRIORITY.min}…${PRIORITY.max}; higher goes first`),
+      h("div", { class: "field" }, h("span", {}, " "), h("div", { class: "row" }, save, close)),
+    );
+    form.addEventListener("keydown", (e) => {
+      if (e.key === "Escape") this.closeEditor();
+    });
+    form.addEventListener("submit", async (e) => {
+      e.preventDefault();
+      const body = dispatchChanges(p, pad.value, rawNumber(priority));
+      if (Object.keys(body).length === 0) {
+        this.closeEditor();
+        return;
+      }
+      save.disabled = true;
+      try {
+        const changed = await endpoints.updateParcel(this.ctx.api, p.id, body);
+        this.closeEditor();
+        setChildren(
+          this.notice,
+          h("p", { class: "card" }, `Parcel ${changed.tracking_code} changed. ${queueNote(changed, this.pads)}`),
+        );
+        await this.list.load();
+      } catch (err) {
+        f.show(err instanceof ApiError ? err.errors : { fields: {}, form: [problem(err)] });
+      } finally {
+        save.disabled = false;
+      }
+    });
+    const editor = h("tr", { class: "parcel-edit" }, h("td", { colspan: COLUMNS.length }, f.errors, form));
+    row.after(editor);
+    this.editing = { id: p.id, row: editor };
+    pad.focus();
+  }
+
+  private closeEditor(): void {
+    this.editing?.row.remove();
+    this.editing = null;
   }
 
   private async cancel(p: Parcel): Promise<void> {
@@ -183,7 +329,7 @@ export class ParcelsScreen implements Screen {
       await endpoints.cancelParcel(this.ctx.api, p.id);
       setChildren(this.notice, h("p", { class: "card" }, `Parcel ${p.tracking_code} cancelled.`));
     } catch (err) {
-      setChildren(this.notice, h("p", { class: "card problem" }, err instanceof Error ? err.message : String(err)));
+      setChildren(this.notice, h("p", { class: "card problem" }, problem(err)));
     }
     await this.list.load();
   }
