@@ -145,6 +145,12 @@ async def update_parcel(
         raise Invalid(f"these fields cannot be emptied: {', '.join(emptied)}")
     if "destination_pad_id" in changes:
         await _check_pad(session, changes["destination_pad_id"])
+        if delivery is not None and changes["destination_pad_id"] != parcel.destination_pad_id:
+            # The planned route ends on the old pad: a new pad is a new plan, not an edit.
+            raise Conflict(
+                f"parcel {parcel.tracking_code} is planned on delivery {delivery.id}, whose route "
+                "ends at its pad now; cancel that delivery to send it to another pad"
+            )
     weight = changes.get("weight_kg")
     if weight is not None:
         _check_weight(settings, weight)

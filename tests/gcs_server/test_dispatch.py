@@ -96,6 +96,19 @@ async def test_each_parcel_goes_to_the_nearest_able_vehicle_and_the_rest_are_exp
     assert again["assignments"] == []
     assert again["unplaced"][0]["why"] == "no vehicle is available (3 with a planned delivery)"
 
+    # Its route ends on the pad it was planned for: another pad is refused, other edits are not.
+    moved = await gcs.operator.patch(
+        f"/api/parcels/{urgent['id']}", json={"destination_pad_id": far["id"]}
+    )
+    assert moved.status_code == 409 and f"delivery {delivery['id']}" in moved.json()["detail"]
+    kept = expect(await gcs.viewer.get(f"/api/parcels/{urgent['id']}"), 200)
+    assert kept["destination_pad_id"] == near["id"]
+    same = {"destination_pad_id": near["id"], "priority": 7}
+    assert (
+        expect(await gcs.operator.patch(f"/api/parcels/{urgent['id']}", json=same), 200)["priority"]
+        == 7
+    )
+
 
 async def test_apply_is_all_or_nothing_when_a_vehicle_goes_into_maintenance_meanwhile(
     gcs: Gcs,
