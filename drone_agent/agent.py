@@ -28,6 +28,7 @@ from skydrop_contracts.link import (
     RequestSnapshot,
     Snapshot,
     Telemetry,
+    UpdateFence,
 )
 
 from .config import AgentSettings
@@ -136,6 +137,9 @@ class Agent:
         )
 
     async def on_assign(self, message: AssignDelivery) -> None:
+        await self.controller.submit(message)
+
+    async def on_fence(self, message: UpdateFence) -> None:
         await self.controller.submit(message)
 
     async def on_command(self, message: Command) -> CommandResult:

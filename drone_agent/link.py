@@ -48,6 +48,7 @@ from skydrop_contracts.link import (
     RequestSnapshot,
     Snapshot,
     Telemetry,
+    UpdateFence,
     Welcome,
     encode,
     parse_gcs_message,
@@ -56,6 +57,9 @@ from skydrop_contracts.link import (
 from .config import LinkSettings
 
 log = structlog.get_logger(__name__)
+
+#: What the GCS sends for the handler, in arrival order.
+Inbound = AssignDelivery | UpdateFence | Command | RequestSnapshot
 
 #: Close codes after which retrying at once cannot help (or would fight a newer connection).
 _FINAL_CLOSE_CODES = frozenset(
@@ -66,6 +70,7 @@ _FINAL_CLOSE_CODES = frozenset(
 class LinkHandler(Protocol):
     async def hello(self) -> Hello: ...
     async def on_assign(self, message: AssignDelivery) -> None: ...
+    async def on_fence(self, message: UpdateFence) -> None: ...
     async def on_command(self, message: Command) -> CommandResult: ...
     async def on_snapshot_request(self, message: RequestSnapshot) -> Snapshot | None: ...
     async def on_link_change(self, up: bool, down_s: float | None) -> None: ...
@@ -228,7 +233,7 @@ class GcsLink:
         raise ConnectionClosed(None, None)
 
     async def _serve(self, ws: ClientConnection) -> None:
-        inbox: asyncio.Queue[AssignDelivery | Command | RequestSnapshot] = asyncio.Queue()
+        inbox: asyncio.Queue[Inbound] = asyncio.Queue()
         tasks = {
             asyncio.create_task(self._read(ws, inbox)),
             asyncio.create_task(self._dispatch_in_order(inbox)),
@@ -259,9 +264,7 @@ class GcsLink:
             log.warning("malformed frame from the GCS dropped", error=str(exc)[:300])
             return None
 
-    async def _read(
-        self, ws: ClientConnection, inbox: asyncio.Queue[AssignDelivery | Command | RequestSnapshot]
-    ) -> None:
+    async def _read(self, ws: ClientConnection, inbox: asyncio.Queue[Inbound]) -> None:
         async for raw in ws:
             message = self._parse(raw)
             if message is None:
@@ -275,12 +278,10 @@ class GcsLink:
                     message=message.message,
                     ref_id=message.ref_id,
                 )
-            elif isinstance(message, AssignDelivery | Command | RequestSnapshot):
+            elif isinstance(message, Inbound):
                 inbox.put_nowait(message)
 
-    async def _dispatch_in_order(
-        self, inbox: asyncio.Queue[AssignDelivery | Command | RequestSnapshot]
-    ) -> None:
+    async def _dispatch_in_order(self, inbox: asyncio.Queue[Inbound]) -> None:
         """One at a time, in arrival order: a ``start`` right after its ``assign_delivery`` must follow it.
 
         A snapshot (camera and detector: a second or more) is taken beside the queue so that
@@ -298,11 +299,14 @@ class GcsLink:
             if snapshot is not None:
                 snapshot.cancel()
 
-    async def _dispatch(self, message: AssignDelivery | Command | RequestSnapshot) -> None:
+    async def _dispatch(self, message: Inbound) -> None:
         try:
             if isinstance(message, AssignDelivery):
                 await self._send(AgentAck(ref_id=message.id))
                 await self._handler.on_assign(message)
+            elif isinstance(message, UpdateFence):
+                await self._send(AgentAck(ref_id=message.id))
+                await self._handler.on_fence(message)
             elif isinstance(message, Command):
                 await self._send(await self._handler.on_command(message))
             else:

@@ -127,6 +127,8 @@ class EventKind(StrEnum):
     LANDING_RESULT = "landing_result"  # landing figures of the vision landing
     EXTERNAL_MODE_CHANGE = "external_mode_change"  # someone else took control; the agent yields
     GEOFENCE_BREACH = "geofence_breach"  # PX4 reports the fence breached and acts (GF_ACTION)
+    FENCE_UPDATED = "fence_updated"  # the agent uploaded a changed fence in flight
+    AIRSPACE_CHANGED = "airspace_changed"  # raised by the GCS: a zone written now meets the route
     OBSTACLE_DETECTED = "obstacle_detected"  # something in the way ahead: the vehicle holds
     SEPARATION = "separation"  # raised by the GCS: a vehicle too close (body.lost), or clear again
     GCS_LINK = "gcs_link"  # GCS link lost / restored

@@ -220,6 +220,19 @@ class AssignDelivery(_Message):
     fence: list[FenceZone] | None = Field(None, max_length=64)
 
 
+class UpdateFence(_Message):
+    """The zones the vehicle of a delivery under way carries now, after the airspace changed.
+
+    The agent uploads them as the geofence in flight and keeps them as the delivery's fence;
+    one for another delivery, or the fence it already holds, changes nothing."""
+
+    type: Literal["update_fence"] = "update_fence"
+    delivery_id: int
+    fence: list[FenceZone] = Field(max_length=64)
+    #: How many times the GCS changed this delivery's fence since its assignment (1, 2, …).
+    revision: int = Field(ge=1)
+
+
 class Command(_Message):
     type: Literal["command"] = "command"
     command_id: str = Field(min_length=1, max_length=64)
@@ -249,7 +262,7 @@ AgentMessage = Annotated[
     Field(discriminator="type"),
 ]
 GcsMessage = Annotated[
-    Welcome | AssignDelivery | Command | RequestSnapshot | GcsAck | LinkError,
+    Welcome | AssignDelivery | UpdateFence | Command | RequestSnapshot | GcsAck | LinkError,
     Field(discriminator="type"),
 ]
 

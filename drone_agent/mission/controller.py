@@ -19,10 +19,10 @@ import structlog
 from pydantic import ValidationError
 
 from skydrop_contracts.enums import AgentState, CommandAction, EventKind
-from skydrop_contracts.link import AssignDelivery, Command, CommandResult
+from skydrop_contracts.link import AssignDelivery, Command, CommandResult, UpdateFence
 
 from ..vehicle.base import VehicleState
-from . import machine
+from . import fence_update, machine
 from .checks import preflight
 from .context import Delivery, DeliveryNotes, HoldReason, MissionContext
 from .machine import AIRBORNE, TERMINAL, IllegalTransition, Trigger
@@ -50,7 +50,7 @@ EventSink = Callable[[EventKind, AgentState, int | None, str, dict[str, Any]], A
 
 @dataclass
 class _Request:
-    message: AssignDelivery | Command
+    message: AssignDelivery | UpdateFence | Command
     done: asyncio.Future[CommandResult | None] = field(
         default_factory=lambda: asyncio.get_running_loop().create_future()
     )
@@ -73,8 +73,9 @@ class Controller:
 
     # ----------------------------------------------------------------- inputs
 
-    async def submit(self, message: AssignDelivery | Command) -> CommandResult | None:
-        """Queue an assignment or a command; returns the command's result once applied."""
+    async def submit(self, message: AssignDelivery | UpdateFence | Command) -> CommandResult | None:
+        """Queue an assignment, a fence update or a command; returns the command's result once
+        applied."""
         request = _Request(message)
         await self._inbox.put(request)
         return await request.done
@@ -166,6 +167,9 @@ class Controller:
             if isinstance(request.message, AssignDelivery):
                 await self._assign(request.message)
                 result = None
+            elif isinstance(request.message, UpdateFence):
+                await self._update_fence(request.message)
+                result = None
             else:
                 result = await self._command(request.message)
         except Exception as exc:  # never leave the link waiting on a future that never resolves
@@ -221,6 +225,12 @@ class Controller:
             await self.transition(prepared.trigger, reason=prepared.failed_step)
         else:
             await self.transition(prepared.trigger)
+
+    async def _update_fence(self, msg: UpdateFence) -> None:
+        delivery = await fence_update.apply(self.ctx, self.state, msg)
+        if delivery is not None:
+            self.ctx.delivery = delivery
+            await self._persist()  # the fence is the delivery's, across a restart too
 
     async def _command(self, cmd: Command) -> CommandResult:
         previous = await self._store.command_result(cmd.command_id)

@@ -61,6 +61,11 @@ class Violation:
     direction: str
     message: str
 
+    def as_body(self) -> dict[str, object]:
+        """As an API error or an event lists it."""
+        return {"zone_id": self.zone_id, "zone_name": self.zone_name, "leg": self.leg,
+                "direction": self.direction, "message": self.message}  # fmt: skip
+
 
 def schedule(
     departure: datetime, leg_times_s: Sequence[tuple[float, float]], turnaround_s: float

@@ -10,12 +10,16 @@ zone for this route:
   check let pass over or under a zone would breach its column;
 - a keep-in area that holds the whole route seen from above.
 
+A zone written while the delivery is in flight that the route now flies into (``enforced``:
+the route check's violations) goes on board even where a leg crosses it: PX4 is to stop the
+vehicle at its edge (GF_ACTION), not let it through.
+
 Known obstacles (buildings, masts) stay off: the destination pad is often on one's roof.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Collection, Sequence
 
 import shapely
 
@@ -31,7 +35,10 @@ CLIMB_MARGIN_M = 30.0
 
 
 def fence_zones(
-    zones: Sequence[Zone], points: Sequence[GeoPoint], climb_margin_m: float = CLIMB_MARGIN_M
+    zones: Sequence[Zone],
+    points: Sequence[GeoPoint],
+    climb_margin_m: float = CLIMB_MARGIN_M,
+    enforced: Collection[int] = (),
 ) -> list[FenceZone]:
     candidates = [z for z in zones if z.kind is not ZoneKind.OBSTACLE]
     if not candidates:
@@ -44,7 +51,9 @@ def fence_zones(
     high = max(p.alt_amsl for p in points) + climb_margin_m
     out = []
     for zone, outline in zip(candidates, outlines, strict=True):
-        if zone.kind is ZoneKind.KEEP_IN:
+        if zone.id in enforced:
+            keep = True
+        elif zone.kind is ZoneKind.KEEP_IN:
             keep = bool(outline.contains(route))
         else:
             reaches = zone.floor_amsl_m <= high and zone.ceiling_amsl_m >= low

@@ -5,7 +5,10 @@ holds the vehicle's link (this one or another, over the hub); that process's
 session sends it (a ``start`` after its ``assign_delivery``). If nothing
 holds the link, ``start`` fails at once ("vehicle … is offline") and the
 delivery is planned again; any other command stays pending, is sent if the
-agent reconnects within the command timeout, and times out otherwise.
+agent reconnects within the command timeout, and times out otherwise. A fence
+changed by a zone write goes the same way: its alarm is published live, and
+the process holding the link sends the new fence (``AgentSession.send_pending``),
+or the next connection of the vehicle does.
 """
 
 from __future__ import annotations
@@ -18,6 +21,7 @@ from skydrop_contracts.enums import CommandAction, VehicleStatus
 
 from ..models import CommandRecord, Delivery
 from ..services import agent_commands
+from ..services.dispatch import FenceChange
 from .publish import LivePublisher
 from .registry import LinkControl, LinkRegistry
 
@@ -46,6 +50,13 @@ class LinkDispatcher:
                 await self._fail_offline(command, delivery)
                 return
         await self._registry.route(delivery.vehicle_id, LinkControl(kind="dispatch"))
+
+    async def fences_changed(self, changes: list[FenceChange]) -> None:
+        for change in changes:
+            if change.alarm is not None:
+                await self._publisher.event(change.alarm)
+            if change.fence_changed:
+                await self._registry.route(change.delivery.vehicle_id, LinkControl(kind="dispatch"))
 
     async def _fail_offline(self, command: CommandRecord, delivery: Delivery) -> None:
         message = f"vehicle {delivery.vehicle.name!r} is offline: its agent is not connected"

@@ -37,6 +37,7 @@ from skydrop_contracts.link import (
     RequestSnapshot,
     Snapshot,
     Telemetry,
+    UpdateFence,
     encode,
     parse_agent_message,
     utc_now,
@@ -46,7 +47,7 @@ from skydrop_contracts.live import LinkHealth, LivePresence
 from ..config import Settings
 from ..errors import DomainError
 from ..models import Delivery
-from ..services import agent_commands, agent_events, airspace
+from ..services import agent_commands, agent_events, airspace, fence_updates
 from ..services.deliveries import UNDER_WAY
 from ..services.telemetry import TrackRecorder
 from .messages import assignment_of, describe_error, frame_id
@@ -93,6 +94,8 @@ class AgentSession:
         self._hello = hello
         self._sent_commands: set[uuid.UUID] = set()
         self._assigned: set[int] = set()
+        #: (delivery id, fence revision) sent over this connection.
+        self._sent_fences: set[tuple[int, int]] = set()
         self._deliveries: dict[int, DeliveryStatus | None] = {}
         self._send_lock = asyncio.Lock()
         self._dispatch_lock = asyncio.Lock()
@@ -122,12 +125,14 @@ class AgentSession:
             pass
 
     async def send_pending(self) -> None:
-        """Send this vehicle's pending commands not yet sent over this connection, oldest first.
+        """Send this vehicle's pending commands not yet sent over this connection, oldest first,
+        then the fences zone writes changed (``services.fence_updates``) not yet sent over it.
 
         A ``start`` goes after the delivery's ``assign_delivery`` unless the
         agent already holds that delivery ready. Commands pending from an
         earlier connection are sent again: the agent answers an id it applied
-        from its own record instead of applying it twice.
+        from its own record instead of applying it twice; a fence it already
+        holds it keeps without uploading it again.
         """
         async with self._dispatch_lock, self._parts.sessions() as session:
             for command in await agent_commands.pending_commands(session, [self.vehicle_id]):
@@ -140,8 +145,10 @@ class AgentSession:
                     if delivery is None:
                         continue
                     fence = await airspace.delivery_fence(session, self._parts.settings, delivery)
+                    await fence_updates.record_assigned(session, delivery, fence)
                     await self.send(assignment_of(delivery, fence))
                     self._assigned.add(delivery.id)
+                    self._sent_fences.add((delivery.id, delivery.fence_revision))
                 await self.send(
                     Command(
                         command_id=str(command.command_id),
@@ -156,6 +163,19 @@ class AgentSession:
                     action=command.action.value,
                     resent=str(command.command_id) in self._hello.applied_command_ids,
                 )
+            for delivery in await fence_updates.outstanding(session, self.vehicle_id):
+                key = (delivery.id, delivery.fence_revision)
+                if key in self._sent_fences:
+                    continue
+                fence = fence_updates.fence_of(delivery)
+                await self.send(
+                    UpdateFence(
+                        delivery_id=delivery.id, fence=fence, revision=delivery.fence_revision
+                    )
+                )
+                self._sent_fences.add(key)
+                self._log.info("fence_sent", delivery_id=delivery.id,
+                               revision=delivery.fence_revision, zones=len(fence))  # fmt: skip
 
     async def request_snapshot(self, delivery_id: int | None) -> None:
         await self.send(RequestSnapshot(delivery_id=delivery_id))

@@ -68,6 +68,11 @@ class Delivery(Base):
     landing_error_m: Mapped[float | None]
     #: Landing figures of the agent's landing_result event.
     landing_result: Mapped[JsonDict | None] = mapped_column(JSON)
+    #: The geofence its vehicle carries (``skydrop_contracts.link.FenceZone`` items) as the GCS
+    #: sent it: the assignment's, then each change a zone write made; None before the assignment.
+    fence: Mapped[list[JsonDict] | None] = mapped_column(JSON)
+    #: How many times a zone write changed that fence since the assignment (0: not yet).
+    fence_revision: Mapped[int] = mapped_column(default=0)
 
     points: Mapped[list[DeliveryPoint]] = relationship(
         order_by=DeliveryPoint.seq, cascade="all, delete-orphan", lazy="selectin"

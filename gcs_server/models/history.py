@@ -9,6 +9,7 @@ from sqlalchemy import JSON, ForeignKey, Index, String, Uuid
 from sqlalchemy.orm import Mapped, mapped_column
 
 from skydrop_contracts.enums import AgentState, CommandAction, CommandStatus, EventKind
+from skydrop_contracts.link import new_id
 
 from .base import Base, BigId, JsonDict, UtcDateTime, str_enum, utc_now
 
@@ -33,6 +34,22 @@ class DeliveryEvent(Base):
     #: When the agent says it happened.
     ts: Mapped[datetime] = mapped_column(UtcDateTime)
     received_at: Mapped[datetime] = mapped_column(UtcDateTime, default=utc_now)
+
+    @classmethod
+    def of_gcs(
+        cls,
+        vehicle_id: int,
+        delivery_id: int,
+        kind: EventKind,
+        state: AgentState,
+        message: str,
+        body: JsonDict,
+        at: datetime,
+    ) -> DeliveryEvent:
+        """An event the GCS raises itself: ``seq`` 0 and an id of its own; it moves no delivery on."""
+        return cls(event_id=new_id(), vehicle_id=vehicle_id, delivery_id=delivery_id, seq=0,
+                   kind=kind, agent_state=state, message=message[:1000], body=body, ts=at,
+                   received_at=at)  # fmt: skip
 
 
 class CommandRecord(Base):

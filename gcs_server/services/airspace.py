@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Collection, Sequence
 from datetime import datetime, timedelta
 
 from sqlalchemy.ext.asyncio import AsyncSession
@@ -46,17 +46,25 @@ def _refusal(violations: Sequence[Violation]) -> Invalid:
         zone_id=first.zone_id,
         leg=first.leg,
         direction=first.direction,
-        violations=[
-            {
-                "zone_id": v.zone_id,
-                "zone_name": v.zone_name,
-                "leg": v.leg,
-                "direction": v.direction,
-                "message": v.message,
-            }
-            for v in violations
-        ],
+        violations=[v.as_body() for v in violations],
     )
+
+
+async def route_violations(
+    session: AsyncSession,
+    settings: Settings,
+    points: Sequence[GeoPoint],
+    envelope: FlightEnvelope,
+    departure: datetime,
+) -> list[Violation]:
+    """Where the flight out and back, leaving at ``departure``, meets a zone active then."""
+    times = leg_times_s(points, envelope)
+    windows = schedule(departure, times, envelope.landing_allowance_s)
+    landed = windows[0].inbound[1] + timedelta(seconds=envelope.landing_allowance_s)
+    active = await zones.active_between(session, departure, landed)
+    if not active:
+        return []
+    return Airspace(active, points[0], buffers_of(settings)).violations(points, windows)
 
 
 async def check_route(
@@ -67,14 +75,7 @@ async def check_route(
     departure: datetime | None = None,
 ) -> None:
     """A 422 naming the zone and the leg if the flight out and back meets an active zone."""
-    departure = departure or utc_now()
-    times = leg_times_s(points, envelope)
-    windows = schedule(departure, times, envelope.landing_allowance_s)
-    landed = windows[0].inbound[1] + timedelta(seconds=envelope.landing_allowance_s)
-    active = await zones.active_between(session, departure, landed)
-    if not active:
-        return
-    violations = Airspace(active, points[0], buffers_of(settings)).violations(points, windows)
+    violations = await route_violations(session, settings, points, envelope, departure or utc_now())
     if violations:
         raise _refusal(violations)
 
@@ -102,12 +103,16 @@ async def plan(
 
 
 async def delivery_fence(
-    session: AsyncSession, settings: Settings, delivery: Delivery
+    session: AsyncSession,
+    settings: Settings,
+    delivery: Delivery,
+    enforced: Collection[int] = (),
 ) -> list[FenceZone]:
     """The geofence the delivery's vehicle carries: the zones active from now for as long as
-    it can stay up (``airspace.fence`` says which of them a PX4 fence can hold)."""
+    it can stay up (``airspace.fence`` says which of them a PX4 fence can hold, and why the
+    ``enforced`` zones, which the route now flies into, go on board all the same)."""
     now = utc_now()
     active = await zones.active_between(
         session, now, now + timedelta(seconds=settings.vehicle_flight_time_s)
     )
-    return fence_zones(active, delivery.route()) if active else []
+    return fence_zones(active, delivery.route(), enforced=enforced) if active else []

@@ -17,7 +17,6 @@ import structlog
 from sqlalchemy.ext.asyncio import AsyncSession
 
 from skydrop_contracts.enums import CommandAction, EventKind
-from skydrop_contracts.link import new_id
 
 from ..airspace.separation import Change, Fix, Minima, Rank, Spacing
 from ..models import CommandRecord, Delivery, DeliveryEvent
@@ -54,17 +53,8 @@ def _apart(s: Spacing) -> str:
 def _event(
     fix: Fix, delivery: Delivery, message: str, body: dict[str, object], at: datetime
 ) -> DeliveryEvent:
-    return DeliveryEvent(
-        event_id=new_id(),
-        vehicle_id=fix.vehicle_id,
-        delivery_id=delivery.id,
-        seq=0,
-        kind=EventKind.SEPARATION,
-        agent_state=fix.state,
-        message=message[:1000],
-        body=body,
-        ts=at,
-        received_at=at,
+    return DeliveryEvent.of_gcs(
+        fix.vehicle_id, delivery.id, EventKind.SEPARATION, fix.state, message, body, at
     )
 
 

@@ -113,11 +113,13 @@ async def replace_zone(
     return zone
 
 
-async def delete_zone(session: AsyncSession, actor: Actor, zone_id: int) -> None:
+async def delete_zone(session: AsyncSession, actor: Actor, zone_id: int) -> Zone:
+    """Delete the zone; returns it as it was."""
     zone = await get_zone(session, zone_id)
     audit.record(session, actor, "zone.delete", "zone", zone.id, **_audit_detail(zone))
     await session.delete(zone)
     await session.commit()
+    return zone
 
 
 async def import_zones(

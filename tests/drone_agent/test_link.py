@@ -29,6 +29,7 @@ from skydrop_contracts.link import (
     RequestSnapshot,
     Snapshot,
     Telemetry,
+    UpdateFence,
     Welcome,
     encode,
     parse_agent_message,
@@ -49,6 +50,7 @@ class Handler:
     def __init__(self) -> None:
         self.commands: list[Command] = []
         self.assigned: list[AssignDelivery] = []
+        self.fences: list[UpdateFence] = []
         self.changes: list[tuple[bool, float | None]] = []
         self.order: list[str] = []
 
@@ -65,6 +67,10 @@ class Handler:
         await asyncio.sleep(0.2)  # planning and uploading take a while
         self.assigned.append(message)
         self.order.append("assign")
+
+    async def on_fence(self, message: UpdateFence) -> None:
+        self.fences.append(message)
+        self.order.append("fence")
 
     async def on_command(self, message: Command) -> CommandResult:
         self.commands.append(message)
@@ -215,8 +221,11 @@ async def test_commands_get_results_and_assignments_are_acked(gcs: Gcs, outbox: 
         parcel={"parcel_id": 1, "tracking_code": "T", "weight_kg": 1},
     )
 
+    fence = UpdateFence(delivery_id=5, fence=[], revision=1)
+
     async def talk(ws: ServerConnection, hello: Hello) -> None:
         await ws.send(encode(assign))
+        await ws.send(encode(fence))
         await ws.send(encode(Command(command_id="c1", delivery_id=5, action=CommandAction.HOLD)))
         await ws.send(encode(RequestSnapshot()))
         async for raw in ws:
@@ -227,12 +236,11 @@ async def test_commands_get_results_and_assignments_are_acked(gcs: Gcs, outbox: 
     async with running(GcsLink(gcs.url, TOKEN, FAST, outbox, handler)):
         await until(lambda: {r.type for r in replies} >= {"ack", "command_result", "snapshot"})
     assert handler.assigned[0].delivery_id == 5
-    assert handler.order == [
-        "assign",
-        "command",
-    ]  # the start that follows an assignment waits for it
-    ack = next(r for r in replies if r.type == "ack")
-    assert ack.ref_id == assign.id
+    # The start that follows an assignment waits for it; a fence update keeps its place too.
+    assert handler.order == ["assign", "fence", "command"]
+    assert handler.fences == [fence]
+    acks = [r.ref_id for r in replies if r.type == "ack"]
+    assert acks[:2] == [assign.id, fence.id]
     result = next(r for r in replies if r.type == "command_result")
     assert result.command_id == "c1" and result.ok
 

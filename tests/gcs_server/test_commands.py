@@ -7,6 +7,7 @@ import uuid
 from sqlalchemy import update
 
 from gcs_server.models import CommandRecord, Delivery
+from gcs_server.services.dispatch import FenceChange
 from skydrop_contracts.enums import AgentState, CommandStatus, DeliveryStatus
 from tests.support.gcs import Gcs, RecordingDispatcher
 from tests.support.gcs_client import expect
@@ -145,6 +146,9 @@ async def test_bad_commands_are_422_and_viewers_403(gcs: Gcs) -> None:
 
 class _BrokenDispatcher:
     async def dispatch(self, command: CommandRecord, delivery: Delivery) -> None:
+        raise ConnectionError("link down")
+
+    async def fences_changed(self, changes: list[FenceChange]) -> None:
         raise ConnectionError("link down")
 
 

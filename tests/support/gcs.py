@@ -26,6 +26,7 @@ from gcs_server.runtime import Runtime
 from gcs_server.schemas.users import UserCreate
 from gcs_server.services import users
 from gcs_server.services.audit import SYSTEM
+from gcs_server.services.dispatch import FenceChange
 from skydrop_contracts.enums import Role
 
 from .gcs_client import PASSWORD, GcsClient
@@ -37,9 +38,13 @@ class RecordingDispatcher:
 
     def __init__(self) -> None:
         self.sent: list[tuple[CommandRecord, Delivery]] = []
+        self.fence_changes: list[FenceChange] = []
 
     async def dispatch(self, command: CommandRecord, delivery: Delivery) -> None:
         self.sent.append((command, delivery))
+
+    async def fences_changed(self, changes: list[FenceChange]) -> None:
+        self.fence_changes.extend(changes)
 
 
 class Gcs(GcsClient):

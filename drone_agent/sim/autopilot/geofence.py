@@ -8,6 +8,12 @@ As PX4 main (v1.17) does it (``navigator/geofence.cpp``, ``Navigator::geofence_b
   MAV_MISSION_ERROR as PX4's "Fence: too few vertices"), CIRCLE_INCLUSION/EXCLUSION (param1:
   radius) and FENCE_RETURN_POINT, in a global frame; at most 64 items (DM_KEY_FENCE_POINTS_MAX,
   more is MAV_MISSION_NO_SPACE). Areas are columns: PX4 keeps no altitude per area.
+* Load (``Geofence::_updateFence``, when a completed transfer changes the fence's id, armed or
+  not: ``mavlink_mission.cpp`` takes a fence upload in flight): every area but one home breaks
+  ("Geofence invalid, doesn't contain Home position") and, flying with a GF_ACTION, one the
+  vehicle breaks where it is ("Geofence invalid, doesn't contain current vehicle position"),
+  both critical; the items stay stored as uploaded. So a keep-out zone uploaded around the
+  vehicle in flight is never breached; one ahead is, at its edge.
 * Breach (every 200 ms, on the estimated global position, GF_SOURCE 0; PX4 main has no
   GF_PREDICT: "we no longer predict ahead of the vehicle"): outside any inclusion area, inside
   any exclusion area (every area must pass: with two inclusion areas the vehicle must be in
@@ -182,16 +188,33 @@ class Geofence:
         self._next_check_s = 0.0
         self._delayed: tuple[NavState, float] | None = None  # the action and when it starts
 
-    def replace(self, items: list[MissionItem]) -> bool:
-        """Load an uploaded fence; False (and no fence) when it cannot be read."""
+    def replace(self, items: list[MissionItem], ctx: FlightContext) -> bool:
+        """Load an uploaded fence at once, as PX4's navigator does; False (and no fence) when it
+        cannot be read."""
         self.items = list(items)
         areas = areas_of(items, self.projection)
         if areas is None:
             self.say(mav.MAV_SEVERITY_CRITICAL, "Geofence: import error")
             self.areas = []
             return False
-        self.areas = areas
+        self.areas = [area for area in areas if self._loads(area, ctx)]
         return True
+
+    def _loads(self, area: FenceArea, ctx: FlightContext) -> bool:
+        """PX4's two checks of an area it loads; each failed one is said (both are made)."""
+        home = ctx.home
+        home_ok = home is None or area.passes(home.north_m, home.east_m)
+        if not home_ok:
+            self.say(mav.MAV_SEVERITY_CRITICAL, "Geofence invalid, doesn't contain Home position")
+        n, e, _ = ctx.position_m
+        flying = int(self.params["GF_ACTION"]) != 0 and not ctx.landed
+        here_ok = not flying or area.passes(n, e)
+        if not here_ok:
+            self.say(
+                mav.MAV_SEVERITY_CRITICAL,
+                "Geofence invalid, doesn't contain current vehicle position",
+            )
+        return home_ok and here_ok
 
     def violation(self, ctx: FlightContext) -> str | None:
         """What the position breaks, or None inside the fence."""

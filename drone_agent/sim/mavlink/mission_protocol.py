@@ -8,7 +8,7 @@ clears. Download: MISSION_REQUEST_LIST -> MISSION_COUNT, MISSION_REQUEST(_INT)
 -> MISSION_ITEM_INT, ending with the client's MISSION_ACK. MISSION_SET_CURRENT
 moves the current item. Geofence and rally transfers are stored and served
 back the same way; a fence is checked item by item as PX4 does and, once complete, becomes
-the vehicle's geofence (``autopilot.geofence``). Fence and rally transfers hold at most
+the vehicle's geofence (``autopilot.geofence``), armed or not. Fence and rally transfers hold at most
 PX4's dataman capacity (64 and 32 items).
 
 ``tick`` sends MISSION_CURRENT on change and at 1 Hz, and MISSION_ITEM_REACHED
@@ -217,7 +217,8 @@ class MissionProtocol:
                 self.v.nav.mission.cruise_m_s = None
                 self.v.nav.mission.restart_item()
         elif self._type == mav.MAV_MISSION_TYPE_FENCE:
-            self.v.geofence.replace(items)  # the vehicle's, whichever link uploaded it
+            # The vehicle's, whichever link uploaded it; loaded at once, in flight too.
+            self.v.geofence.replace(items, self.v.context())
         else:
             self.other_types[self._type] = items
 

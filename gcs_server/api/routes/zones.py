@@ -1,4 +1,7 @@
-"""Airspace zones and known obstacles; import and export as QGroundControl fences and GeoJSON."""
+"""Airspace zones and known obstacles; import and export as QGroundControl fences and GeoJSON.
+
+Every write that commits is then brought to the deliveries in flight (``fence_updates``).
+"""
 
 from __future__ import annotations
 
@@ -17,9 +20,9 @@ from ...flightplan import qgc_plan
 from ...models import ZoneKind
 from ...schemas.common import Page
 from ...schemas.zones import ZoneImportOut, ZoneIn, ZoneOut
-from ...services import zones
+from ...services import fence_updates, zones
 from ...services.audit import Actor
-from ..deps import OperatorDep, SessionDep, SettingsDep, UserDep
+from ..deps import DispatcherDep, OperatorDep, SessionDep, SettingsDep, UserDep
 from .params import ERRORS, PageDep, PathId
 from .route_files import (
     GEOJSON_MEDIA_TYPE,
@@ -55,10 +58,16 @@ async def list_zones(
 
 @router.post("", response_model=ZoneOut, status_code=status.HTTP_201_CREATED)
 async def create_zone(
-    body: ZoneIn, user: OperatorDep, settings: SettingsDep, session: SessionDep
+    body: ZoneIn,
+    user: OperatorDep,
+    settings: SettingsDep,
+    session: SessionDep,
+    dispatcher: DispatcherDep,
 ) -> ZoneOut:
     """Add a keep-out zone, a keep-in area or a known obstacle."""
-    created = await zones.create_zones(session, Actor.of(user), [zones.checked(body, settings)])
+    actor = Actor.of(user)
+    created = await zones.create_zones(session, actor, [zones.checked(body, settings)])
+    await fence_updates.after_zone_write(session, settings, dispatcher, actor, created)
     return ZoneOut.model_validate(created[0])
 
 
@@ -84,7 +93,11 @@ async def export_geojson(_user: UserDep, session: SessionDep) -> JSONResponse:
 
 @router.post("/import/plan", response_model=ZoneImportOut, status_code=status.HTTP_201_CREATED)
 async def import_plan(
-    document: FileBody, user: OperatorDep, settings: SettingsDep, session: SessionDep
+    document: FileBody,
+    user: OperatorDep,
+    settings: SettingsDep,
+    session: SessionDep,
+    dispatcher: DispatcherDep,
 ) -> ZoneImportOut:
     """Store a ``.plan``'s fence as zones; a mission in it comes back as delivery points (not stored)."""
     band = (settings.alt_amsl_min_m, settings.alt_amsl_max_m)
@@ -99,13 +112,19 @@ async def import_plan(
         if has_mission
         else None
     )
-    stored = await zones.import_zones(session, settings, Actor.of(user), items, source="plan")
+    actor = Actor.of(user)
+    stored = await zones.import_zones(session, settings, actor, items, source="plan")
+    await fence_updates.after_zone_write(session, settings, dispatcher, actor, stored)
     return ZoneImportOut(zones=[ZoneOut.model_validate(z) for z in stored], route=route)
 
 
 @router.post("/import/geojson", response_model=ZoneImportOut, status_code=status.HTTP_201_CREATED)
 async def import_geojson(
-    document: FileBody, user: OperatorDep, settings: SettingsDep, session: SessionDep
+    document: FileBody,
+    user: OperatorDep,
+    settings: SettingsDep,
+    session: SessionDep,
+    dispatcher: DispatcherDep,
 ) -> ZoneImportOut:
     """Store GeoJSON features as zones or obstacles (see the API guide for the properties)."""
     try:
@@ -114,7 +133,9 @@ async def import_geojson(
         )
     except ZoneError as exc:
         raise Invalid(exc.message) from None
-    stored = await zones.import_zones(session, settings, Actor.of(user), items, source="geojson")
+    actor = Actor.of(user)
+    stored = await zones.import_zones(session, settings, actor, items, source="geojson")
+    await fence_updates.after_zone_write(session, settings, dispatcher, actor, stored)
     return ZoneImportOut(zones=[ZoneOut.model_validate(z) for z in stored])
 
 
@@ -125,14 +146,29 @@ async def get_zone(zone_id: PathId, _user: UserDep, session: SessionDep) -> Zone
 
 @router.put("/{zone_id}", response_model=ZoneOut)
 async def replace_zone(
-    zone_id: PathId, body: ZoneIn, user: OperatorDep, settings: SettingsDep, session: SessionDep
+    zone_id: PathId,
+    body: ZoneIn,
+    user: OperatorDep,
+    settings: SettingsDep,
+    session: SessionDep,
+    dispatcher: DispatcherDep,
 ) -> ZoneOut:
     """Change every field of a zone."""
-    zone = await zones.replace_zone(session, settings, Actor.of(user), zone_id, body)
+    actor = Actor.of(user)
+    zone = await zones.replace_zone(session, settings, actor, zone_id, body)
+    await fence_updates.after_zone_write(session, settings, dispatcher, actor, [zone])
     return ZoneOut.model_validate(zone)
 
 
 @router.delete("/{zone_id}", status_code=status.HTTP_204_NO_CONTENT, response_class=Response)
-async def delete_zone(zone_id: PathId, user: OperatorDep, session: SessionDep) -> Response:
-    await zones.delete_zone(session, Actor.of(user), zone_id)
+async def delete_zone(
+    zone_id: PathId,
+    user: OperatorDep,
+    settings: SettingsDep,
+    session: SessionDep,
+    dispatcher: DispatcherDep,
+) -> Response:
+    actor = Actor.of(user)
+    deleted = await zones.delete_zone(session, actor, zone_id)
+    await fence_updates.after_zone_write(session, settings, dispatcher, actor, [deleted])
     return Response(status_code=status.HTTP_204_NO_CONTENT)

@@ -158,6 +158,8 @@ export type EventKind =
   | "landing_result"
   | "external_mode_change"
   | "geofence_breach"
+  | "fence_updated"
+  | "airspace_changed"
   | "obstacle_detected"
   | "separation"
   | "gcs_link"
@@ -1182,6 +1184,8 @@ export const EventKindValues: readonly EventKind[] = [
   "landing_result",
   "external_mode_change",
   "geofence_breach",
+  "fence_updated",
+  "airspace_changed",
   "obstacle_detected",
   "separation",
   "gcs_link",
