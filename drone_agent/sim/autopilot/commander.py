@@ -87,7 +87,7 @@ class Commander:
         if state.needs_position and not self._has_position(ctx):
             return False
         if state is NavState.AUTO_MISSION:
-            return self.store.valid
+            return self.store.ready(ctx.time_s)
         if state is NavState.OFFBOARD:
             return self.offboard_available(ctx.time_s)
         return True

@@ -126,6 +126,8 @@ def _dispatch(vehicle: SimVehicle, cmd: Command) -> int | list[Ack] | None:  # n
         if not vehicle.store.valid:
             vehicle.say(mav.MAV_SEVERITY_CRITICAL, "Mission start denied! No valid mission")
             return DENIED
+        if not vehicle.store.ready(ctx.time_s):
+            return REJECTED  # just uploaded: the navigator has not taken it in yet
         if not (math.isfinite(p[0]) and -1 <= p[0] < vehicle.store.count):
             return DENIED
         if p[0] >= 0:

@@ -191,8 +191,14 @@ class MissionStore:
     current_seq: int = 0
     reached_seq: int = -1
     crc32: int = 0
+    #: When the navigator has the mission (``ready``): PX4's reads a new upload from dataman
+    #: and checks it asynchronously, and refuses mission mode meanwhile.
+    ready_at_s: float = 0.0
 
-    def replace_items(self, items: list[MissionItem], current_seq: int | None = None) -> None:
+    def replace_items(
+        self, items: list[MissionItem], current_seq: int | None = None, ready_at_s: float = 0.0
+    ) -> None:
+        self.ready_at_s = ready_at_s
         self.items = tuple(replace(it, seq=i) for i, it in enumerate(items))
         self.crc32 = mission_crc32(list(self.items)) if items else 0
         self.current_seq = (
@@ -207,3 +213,7 @@ class MissionStore:
     @property
     def valid(self) -> bool:
         return self.count > 0
+
+    def ready(self, now_s: float) -> bool:
+        """A mission the navigator has taken in and can fly now."""
+        return self.valid and now_s >= self.ready_at_s

@@ -31,6 +31,9 @@ if TYPE_CHECKING:
 
 RETRY_S = 0.25
 TIMEOUT_S = 5.0
+#: After an upload's ACK, the time until PX4's navigator has the mission (on PX4 SITL SIH
+#: mission_result turned valid 0.1-0.2 s after it; mission mode was refused until then).
+MISSION_LOAD_S = 0.2
 MAX_ITEMS = 500
 _REPEAT_REACHED = 10
 
@@ -206,13 +209,15 @@ class MissionProtocol:
             self._request(self._seq, now)
             return
         self._state = "idle"
-        self._replace(self._items, self._current)
+        self._replace(self._items, self._current, ready_at_s=now + MISSION_LOAD_S)
         self._ack(mav.MAV_MISSION_ACCEPTED)
 
-    def _replace(self, items: list[MissionItem], current: int | None) -> None:
+    def _replace(
+        self, items: list[MissionItem], current: int | None, ready_at_s: float = 0.0
+    ) -> None:
         if self._type == mav.MAV_MISSION_TYPE_MISSION:
             if [(*_key(i),) for i in items] != [(*_key(i),) for i in self.v.store.items]:
-                self.v.store.replace_items(items, current)
+                self.v.store.replace_items(items, current, ready_at_s)
                 self.v.nav.mission.finished = False
                 self.v.nav.mission.cruise_m_s = None
                 self.v.nav.mission.restart_item()

@@ -32,6 +32,8 @@ UPLOAD_TIMEOUT_S = 30.0
 UPLOAD_ATTEMPTS = 3
 #: PX4's mission protocol drops a stalled transfer after this long (MAVLINK_MISSION_PROTOCOL_TIMEOUT_DEFAULT).
 PX4_MISSION_TIMEOUT_S = 5.0
+#: The first wait after PX4 refused mission mode, doubling with each refusal (at most 2 s).
+REFUSED_START_WAIT_S = 0.25
 
 
 def to_raw_items(items: Sequence[MissionItem]) -> list[RawItem]:
@@ -148,7 +150,13 @@ class Mission:
                 "mission mode not reported yet: retrying",
                 attempt=attempt,
                 mode=self._cache.state.flight_mode,
+                refused=None if last.ok else last.message[:120],
             )
+            if not last.ok and attempt < self._retries:
+                # PX4 refuses mission mode until its navigator has read a new upload back and
+                # checked it (0.1-0.2 s on SITL, longer from a flight controller's SD card): an
+                # immediate retry is refused as well.
+                await asyncio.sleep(min(REFUSED_START_WAIT_S * 2 ** (attempt - 1), 2.0))
         return (
             last
             if not last.ok

@@ -6,12 +6,16 @@ import asyncio
 from collections.abc import AsyncGenerator, Callable
 from typing import Any, TypeVar
 
+from mavsdk.asyncio.plugins.mission_raw.mission_raw import MissionRawAsync
 from mavsdk.asyncio.plugins.telemetry.telemetry import TelemetryAsync
 from mavsdk.plugins.mission_raw import MissionItem
 from pymavlink.dialects.v20 import common as mav
 
 T = TypeVar("T")
 NAN = float("nan")
+#: Wall time after an upload until PX4's navigator has it (the simulator's MISSION_LOAD_S,
+#: 0.2 s of simulated time, at any speed factor from 1).
+MISSION_LOAD_WAIT_S = 0.25
 
 
 async def first(
@@ -66,3 +70,9 @@ def item(
         (int(round(lat * 1e7)), int(round(lon * 1e7))) if frame != mav.MAV_FRAME_MISSION else (0, 0)
     )
     return MissionItem(seq, frame, command, 1 if seq == 0 else 0, 1, p1, p2, 0.0, NAN, x, y, alt, 0)
+
+
+async def upload_mission(mission: MissionRawAsync, items: list[MissionItem]) -> None:
+    """Upload and wait until the navigator has the mission: mission mode is refused before."""
+    await mission.upload_mission(items)
+    await asyncio.sleep(MISSION_LOAD_WAIT_S)

@@ -22,7 +22,7 @@ from drone_agent.vehicle.mavsdk import geofence
 from skydrop_contracts.geo import LocalProjection
 from skydrop_contracts.link import FencePoint, FenceZone
 from tests.drone_agent.sim.conftest import SimHandle, mavsdk_system, sim_process
-from tests.drone_agent.sim.flying import first, item, wait_altitude, wait_healthy
+from tests.drone_agent.sim.flying import first, item, upload_mission, wait_altitude, wait_healthy
 
 HOME = World.load().origin
 PROJ = LocalProjection.at(HOME)
@@ -116,11 +116,12 @@ async def _fly_a_mission_through_the_keep_out_zone(system: Any) -> None:
     a, b = at(5, 0), at(60, 0)
     cruise = HOME.alt_amsl + 10.0
     mission = MissionRawAsync(system)
-    await mission.upload_mission(
+    await upload_mission(
+        mission,
         [
             item(0, mav.MAV_CMD_NAV_WAYPOINT, mav.MAV_FRAME_GLOBAL_INT, a.lat, a.lon, cruise),
             item(1, mav.MAV_CMD_NAV_WAYPOINT, mav.MAV_FRAME_GLOBAL_INT, b.lat, b.lon, cruise),
-        ]
+        ],
     )
     await mission.start_mission()
 

@@ -10,6 +10,7 @@ from mavsdk.asyncio.plugins.action.action import ActionAsync
 from mavsdk.asyncio.plugins.mission_raw.mission_raw import MissionRawAsync
 from mavsdk.asyncio.plugins.offboard.offboard import OffboardAsync
 from mavsdk.asyncio.plugins.telemetry.telemetry import TelemetryAsync
+from mavsdk.plugins.mission_raw import MissionRawError, MissionRawResult
 from mavsdk.plugins.offboard import OffboardError, OffboardResult, VelocityNedYaw
 from mavsdk.plugins.telemetry import FlightMode, LandedState
 from pymavlink.dialects.v20 import common as mav
@@ -17,7 +18,14 @@ from pymavlink.dialects.v20 import common as mav
 from drone_agent.sim.autopilot.modes import NavState
 from drone_agent.sim.world import World
 from tests.drone_agent.sim.conftest import SimHandle, mavsdk_system, sim_process
-from tests.drone_agent.sim.flying import first, item, wait_altitude, wait_disarmed, wait_healthy
+from tests.drone_agent.sim.flying import (
+    first,
+    item,
+    upload_mission,
+    wait_altitude,
+    wait_disarmed,
+    wait_healthy,
+)
 
 NAN = float("nan")
 
@@ -87,7 +95,7 @@ async def test_delivery_mission_in_amsl_with_hold_resume_and_release(sim: SimHan
     async with mavsdk_system(sim.api_url) as system:
         tel, action, mission = TelemetryAsync(system), ActionAsync(system), MissionRawAsync(system)
         await wait_healthy(tel)
-        await mission.upload_mission(plan)
+        await upload_mission(mission, plan)
         back = await mission.download_mission()
         assert [(i.command, i.x, i.y) for i in back] == [(i.command, i.x, i.y) for i in plan]
         assert (
@@ -272,7 +280,8 @@ async def test_a_mission_flown_to_its_end_in_the_air_leaves_for_loiter() -> None
             home = await first(tel.subscribe_home())
             alt = home.absolute_altitude_m + 8.0
             lat = home.latitude_deg + 0.0002
-            await mission.upload_mission(
+            await upload_mission(
+                mission,
                 [
                     item(
                         0,
@@ -290,7 +299,7 @@ async def test_a_mission_flown_to_its_end_in_the_air_leaves_for_loiter() -> None
                         home.longitude_deg,
                         alt,
                     ),
-                ]  # fmt: skip
+                ],  # fmt: skip
             )
             await action.arm()
             await mission.start_mission()
@@ -304,3 +313,36 @@ async def test_a_mission_flown_to_its_end_in_the_air_leaves_for_loiter() -> None
         assert any("Mission finished, loitering" in m.text for m in sim.gcs.of_type("STATUSTEXT"))
         t = sim.truth()
         assert not t["on_ground"]
+
+
+async def test_mission_mode_is_refused_until_the_navigator_has_taken_a_new_upload_in(
+    sim: SimHandle,
+) -> None:
+    """PX4's navigator reads an upload back from dataman and checks it after the ACK: mission
+    mode is refused for 0.1-0.2 s (seen on SITL SIH: five starts right after arming all
+    refused), so a client must wait before it tries again, as the agent does."""
+    home = World.load().origin
+    plan = [
+        item(
+            0,
+            mav.MAV_CMD_NAV_TAKEOFF,
+            mav.MAV_FRAME_GLOBAL_INT,
+            home.lat,
+            home.lon,
+            home.alt_amsl + 5,
+        )
+    ]
+    async with mavsdk_system(sim.api_url) as system:
+        tel, action, mission = TelemetryAsync(system), ActionAsync(system), MissionRawAsync(system)
+        await wait_healthy(tel)
+        await mission.upload_mission(plan)
+        await action.arm()
+        with pytest.raises(MissionRawError) as refused:
+            await mission.start_mission()
+        assert refused.value.result == MissionRawResult.DENIED
+        assert await first(tel.subscribe_flight_mode()) != FlightMode.MISSION
+        await asyncio.sleep(0.3)  # > 0.2 s of simulated time
+        await mission.start_mission()
+        await first(tel.subscribe_flight_mode(), 10, lambda m: m == FlightMode.MISSION)
+        await action.land()
+        await wait_disarmed(tel, within_s=60)
