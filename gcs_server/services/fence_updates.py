@@ -21,7 +21,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import structlog
-from sqlalchemy import select
+from sqlalchemy import inspect, select
 from sqlalchemy.ext.asyncio import AsyncSession
 
 from skydrop_contracts.enums import AgentState, DeliveryStatus, EventKind
@@ -81,8 +81,20 @@ async def after_zone_write(
     added, changed or deleted); the changes, committed and handed to ``dispatcher``."""
     query = select(Delivery).where(Delivery.status.in_(UNDER_WAY), Delivery.fence.is_not(None))
     changes = []
-    for delivery in (await session.scalars(query.order_by(Delivery.id))).all():
-        change = await _refresh(session, settings, actor, delivery, written)
+    deliveries = (await session.scalars(query.order_by(Delivery.id))).all()
+    for delivery in deliveries:
+        delivery_id = delivery.id
+        try:
+            change = await _refresh(session, settings, actor, delivery, written)
+        except Exception:
+            # The zone write is committed and stands; the deliveries are left as they were
+            # (nothing half-changed) and the next zone write brings them up to date.
+            log.exception("delivery_fence_refresh_failed", delivery_id=delivery_id)
+            await session.rollback()
+            for zone in written:  # the rollback expired them; the answer reads them
+                if inspect(zone).persistent:
+                    await session.refresh(zone)
+            return []
         if change is not None:
             changes.append(change)
     if not changes:

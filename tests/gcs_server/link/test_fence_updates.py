@@ -5,6 +5,9 @@ from __future__ import annotations
 
 from typing import Any
 
+import pytest
+
+from gcs_server.services import fence_updates
 from skydrop_contracts.enums import AgentState as S
 from skydrop_contracts.enums import EventKind as K
 from skydrop_contracts.link import PROTOCOL_VERSION, GcsAck, Hello, UpdateFence
@@ -114,3 +117,27 @@ async def test_a_vehicle_offline_gets_the_fence_when_its_agent_connects_again(
     assert (update.delivery_id, update.revision) == (delivery["id"], 1)
     assert [z.name for z in update.fence] == ["crane"]
     await again.close()
+
+
+async def test_a_zone_write_stands_when_bringing_the_deliveries_up_to_it_fails(
+    gcs: Gcs, base_url: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The zone is committed before the deliveries are looked at again: a failure there is
+    logged, leaves each delivery as it was and answers the write as done, never a 500."""
+    agent, delivery = await started_delivery(gcs, base_url)
+    await _in_flight(agent, delivery["id"])
+
+    async def broken(*_args: Any, **_kwargs: Any) -> Any:
+        raise RuntimeError("route check failed")
+
+    monkeypatch.setattr(fence_updates.airspace, "route_violations", broken)
+    created = expect(
+        await gcs.operator.post("/api/zones", json=zone("crane", ON_THE_FIRST_LEG)), 201
+    )
+    assert expect(await gcs.viewer.get(f"/api/zones/{created['id']}"), 200)["name"] == "crane"
+    detail = expect(await gcs.viewer.get(f"/api/deliveries/{delivery['id']}"), 200)
+    assert not [e for e in detail["events"] if e["kind"] == "airspace_changed"]
+    monkeypatch.undo()  # the next write brings the delivery up to both zones
+    expect(await gcs.operator.post("/api/zones", json=zone("crane 2", ON_THE_FIRST_LEG)), 201)
+    update = await agent.expect(UpdateFence)
+    assert sorted(z.name for z in update.fence) == ["crane", "crane 2"]
