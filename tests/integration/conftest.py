@@ -230,11 +230,18 @@ def horizontal(a: list[float], b: list[float]) -> float:
     return math.hypot(a[0] - b[0], a[1] - b[1])
 
 
-async def settled_drift_m(drone: Drone, sim_seconds: float) -> float:
-    """Wait until the vehicle has braked, then the largest drift from that point over ``sim_seconds`` of sim time."""
+async def settled_drift_m(drone: Drone, sim_seconds: float, settle_s: float = 1.0) -> float:
+    """Wait until the vehicle has braked (below 0.3 m/s for ``settle_s`` of sim time: PX4
+    overshoots its stop point braking from speed and flies back to it, seen on SITL), then the
+    largest drift from that point over ``sim_seconds`` of sim time."""
+    slow_since: float | None = None
     while True:
         t = await truth(drone.autopilot)
-        if math.hypot(*t["velocity_ned_m_s"][:2]) < 0.3:
+        if math.hypot(*t["velocity_ned_m_s"][:2]) >= 0.3:
+            slow_since = None
+        elif slow_since is None:
+            slow_since = t["time_s"]
+        elif t["time_s"] - slow_since >= settle_s:
             break
         await asyncio.sleep(0.05)
     start, t0, drift = t["position_ned_m"], t["time_s"], 0.0
