@@ -412,7 +412,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seconds", type=float, default=20.0, help="measured seconds")
     parser.add_argument("--warmup", type=float, default=3.0, help="seconds before measuring")
     parser.add_argument(
-        "--frame-hz", type=float, default=30.0, help="the GCS's SKYDROP_LIVE_FRAME_HZ"
+        "--frame-hz",
+        type=float,
+        default=Settings.model_fields["live_frame_hz"].default,
+        help="the GCS's SKYDROP_LIVE_FRAME_HZ (default: the setting's)",
     )
     parser.add_argument(
         "--hubs", default="inprocess,redis", help="comma-separated: inprocess, redis"
