@@ -145,9 +145,9 @@ def load(url: str, deliveries: int, points_per_delivery: int, seed: int) -> None
         )
         _copy(conn, "deliveries",
               "id, parcel_id, vehicle_id, status, landing_settings, route_length_m, estimated_flight_time_s, created_by_id, "
-              "started_by_id, created_at, updated_at, started_at, ended_at, result",
+              "started_by_id, created_at, updated_at, started_at, ended_at, result, fence_revision",
               ((i, i, (i % VEHICLES) + 1, statuses[i - 1], landing, 1200.0, 600.0, user_id, user_id, created[i - 1],
-                created[i - 1], created[i - 1] + timedelta(minutes=2), created[i - 1] + timedelta(minutes=14), "")
+                created[i - 1], created[i - 1] + timedelta(minutes=2), created[i - 1] + timedelta(minutes=14), "", 0)
                for i in range(1, deliveries + 1)), deliveries)  # fmt: skip
         _copy(conn, "delivery_points", "delivery_id, seq, lat, lon, alt_amsl",
               ((i, seq, lat0 + 0.005 * seq, lon0 + 0.005 * seq, alt0 + (30.0 if seq == 1 else 12.0 * seq / 2))
