@@ -235,10 +235,10 @@ class Settings(BaseSettings):
     telemetry_offline_s: float = Field(
         default=15.0, gt=0.0, le=3600.0, description="a vehicle silent for longer is offline, s"
     )
-    # At 100 Hz a message waits at most 10 ms for its tick: fan-out p99 17-24 ms against 40-42
-    # at 30 Hz (benchmarks/fanout_bench.py, 500 agents to 20 browsers), for ~5 % more GCS CPU.
+    # A message waits at most a tick: fanout_bench (500 agents to 20 browsers) p99 40-49 ms at
+    # 30 Hz, 17-26 ms at 100 Hz for ~5 % more GCS CPU (docs/benchmarks.md).
     live_frame_hz: float = Field(
-        default=100.0,
+        default=30.0,
         ge=1.0,
         le=100.0,
         description="how often each GCS process sends its live news to browsers: one frame a tick with "

@@ -141,7 +141,7 @@ def test_edit_a_zones_ceiling_and_outline_and_see_it_saved_and_redrawn(
     expect(page.locator(".zone-handle")).to_have_count(0)
 
     # A crossing outline is refused in the page, and nothing is saved.
-    page.get_by_role("button", name="depot yard").click()
+    page.get_by_role("list", name="Stored zones").get_by_role("button", name="depot yard").click()
     bowtie = {"lat": WAYPOINT["lat"] + 2.2 * Z, "lon": WAYPOINT["lon"]}  # edge 1-2 crosses 3-4
     drag_to(page, page.get_by_title("Zone corner 2"), *map_xy(page, bowtie["lat"], bowtie["lon"]))
     editor.get_by_role("button", name="Save changes").click()
