@@ -52,8 +52,13 @@ def test_panel_follows_telemetry_and_a_lost_link_alarm_stays_until_acknowledged(
     expect(card.locator(".badge")).to_have_text("online")
 
     before = marker_transform(page, name)
-    page.wait_for_timeout(600)
-    assert marker_transform(page, name) != before, "the vehicle does not move on the map"
+    # The map fits every vehicle the GCS knows (other tests' too, kilometres apart): at that
+    # scale 8 m/s can take seconds to move the marker by a pixel.
+    page.wait_for_function(
+        "([sel, before]) => document.querySelector(sel)?.style.transform !== before",
+        arg=[f".veh-icon[title='{name}']", before],
+        timeout=20_000,
+    )
     expect(page.locator(".leaflet-overlay-pane path")).not_to_have_count(0)  # its trail
     shot(page, "live-map")
 
