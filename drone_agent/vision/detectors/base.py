@@ -32,6 +32,9 @@ class Detection:
     #: Which test made the detection: ``ssd`` (network and verifier), ``ssd+classical`` (the
     #: classical H test where an SSD proposal was unsure), ``classical``. The lander reports it.
     source: str = field(default="", compare=False)
+    #: The SSD network's own score of the proposal the verifier scored (``score``); None for
+    #: the other tests. The operating point takes a confident network as a confirmation.
+    proposal_score: float | None = None
 
 
 @dataclass(frozen=True, slots=True)

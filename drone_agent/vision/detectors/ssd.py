@@ -8,16 +8,18 @@ full-resolution crop and gives the probability that it is a pad, and a
 corrected box. ``refine`` then looks for the H itself inside each box
 (:func:`~drone_agent.vision.detectors.classical.find_h` on the crop at a
 scale where the H is ~100 px) and takes the H's area centroid when it is
-there, far more precise than a regression on a 300-pixel view; a box whose
-crop shows no H outline keeps ``no_h_shape_factor`` of its probability (the
-look-alikes, ladders and crossed circles, are what the verifier lets by).
+there, far more precise than a regression on a 300-pixel view. Which verified
+boxes are detections is the operating point's
+(:mod:`~drone_agent.vision.detectors.operating_point`): the verifier's
+probability, or a little less where the H's outline or a confident network
+confirms the box.
 A frame with no detection has *candidates* (``sight``): the network's best
 boxes from ``CANDIDATE_SCORE`` that the verifier did not confirm (it rejects
 some designs close up: a bare H with a border at 2–5 m, seen and tracked from
 higher up), centred where the network puts the centre: the lander only asks
 whether one is near its estimate, and the H fit would cost a frame without a
 detection a fifth more time.
-Where no verified box reaches the operating point (``SCORE_THRESHOLD``), the
+Where no verified box reaches the operating threshold (``SCORE_THRESHOLD``), the
 classical H test gives a second opinion (``second_opinion``) on the network's
 ``SECOND_OPINION_TOP`` best proposals: an H it fits upright (its template IoU
 score ≥ ``SECOND_OPINION_SCORE``) centred on a proposal is a detection
@@ -44,18 +46,16 @@ import onnxruntime as ort
 from drone_agent.vision.anchors import AnchorSpec, decode, iou_matrix, make_anchors
 from drone_agent.vision.detectors.base import Detection, Detector, Sighting, check_frame
 from drone_agent.vision.detectors.classical import find_h, undistorted_centroid
+from drone_agent.vision.detectors.operating_point import (
+    CONFIRMED_ODDS,
+    CONFIRMING_PROPOSAL,
+    SCORE_THRESHOLD,
+    OperatingPoint,
+)
 from drone_agent.vision.fisheye import FisheyeModel
 from drone_agent.vision.verifier import DEFAULT_VERIFIER_PATH, PadVerifier
 
 DEFAULT_MODEL_PATH = Path(__file__).resolve().parent.parent / "models" / "ssd_hpad.onnx"
-# The operating point (operating_point --seeds 0,1,2 --negatives 3000): the most recall whose false
-# detections on renders without a pad stay within 1 per 1000 frames, pooled with 95 % confidence
-# (1 in 3000 on each seed). No penalty for a box without the H's outline: real pads in fonts and
-# views the H fit does not take lost most of their detections to it (realset px4_pads: centre
-# recall 0.45 at factor 0.9 against 0.74 without), and the renders need none once the threshold
-# is this high.
-SCORE_THRESHOLD = 0.98
-NO_H_SHAPE_FACTOR = 1.0
 PRE_NMS_TOP = 200  # anchors that go into non-maximum suppression, best first
 # A candidate's least network score: a pad's box scores 0.4-0.9 where the verifier fails it,
 # the background's best 0.1-0.25 (landing bench, bare H with a border at 1.5-5.5 m).
@@ -83,7 +83,8 @@ class SsdDetector(Detector):
         refine: bool = True,
         max_detections: int = 10,
         lens: FisheyeModel | None = None,
-        no_h_shape_factor: float = NO_H_SHAPE_FACTOR,
+        confirmed_odds: float = CONFIRMED_ODDS,
+        confirming_proposal: float = CONFIRMING_PROPOSAL,
         verifier_path: str | Path | None = DEFAULT_VERIFIER_PATH,
         verify_top: int = 20,
         second_opinion: bool = True,
@@ -108,7 +109,12 @@ class SsdDetector(Detector):
         opts.graph_optimization_level = ort.GraphOptimizationLevel.ORT_ENABLE_ALL
         self.session = ort.InferenceSession(str(path), opts, providers=["CPUExecutionProvider"])
         self.score_threshold = score_threshold
-        self.no_h_shape_factor = no_h_shape_factor if refine else 1.0
+        # Without the verifier the network's score is all there is: it cannot confirm itself.
+        self.point = OperatingPoint(
+            score_threshold,
+            confirmed_odds if verifier_path is not None else 1.0,
+            confirming_proposal,
+        )
         self.verifier = PadVerifier(verifier_path, threads) if verifier_path is not None else None
         # The network's own cut: the verifier re-scores from far lower (as it was trained).
         self.proposal_threshold = (
@@ -160,8 +166,9 @@ class SsdDetector(Detector):
         return boxes_px[order], centers_px[order], scores[order]
 
     def verified(self, image_bgr: np.ndarray) -> list[Detection]:
-        """The proposals the verifier scores at least ``score_threshold``, with the H's outline
-        where their crop shows it; scores before the outline's penalty (``detect`` applies it).
+        """The proposals whose verifier probability can make a detection at the operating point
+        (a confirmed box's least), with the H's outline where their crop shows it and the
+        network's score; the probability as it is (``operate`` applies the point).
         """
         return self._verify(image_bgr, *self._propose(image_bgr))
 
@@ -178,6 +185,7 @@ class SsdDetector(Detector):
         scores: np.ndarray,
     ) -> list[Detection]:
         h, w = image_bgr.shape[:2]
+        proposal = scores
         if self.verifier is not None and len(scores):
             scores, verified = self.verifier.score(image_bgr, boxes_px)
             # A loose proposal's centre moves with its corrected box; the SSD's own offset of the
@@ -188,9 +196,12 @@ class SsdDetector(Detector):
             )
             boxes_px = verified
         gray = cv2.cvtColor(image_bgr, cv2.COLOR_BGR2GRAY) if self.refine else None
-        keep = np.flatnonzero(scores >= self.score_threshold)
+        keep = np.flatnonzero(scores >= self.point.least_probability)
         return [
-            self._refined(gray, boxes_px[k], centers_px[k], float(scores[k]), w, h) for k in keep
+            self._refined(
+                gray, boxes_px[k], centers_px[k], float(scores[k]), w, h, float(proposal[k])
+            )
+            for k in keep
         ]
 
     def _refined(
@@ -201,6 +212,7 @@ class SsdDetector(Detector):
         score: float,
         w: int,
         h: int,
+        proposal_score: float | None = None,
     ) -> Detection:
         """The box clipped to the frame and its centre refined to the H's, with its outline."""
         x0, y0, x1, y1 = (float(v) for v in box_px)
@@ -208,9 +220,9 @@ class SsdDetector(Detector):
         center = (float(center_px[0]), float(center_px[1]))
         refined = refine_center(gray, box, center, self.lens) if gray is not None else None
         if refined is None:
-            return Detection(box_px=box, center_px=center, score=score, source="ssd")
+            return Detection(box, center, score, source="ssd", proposal_score=proposal_score)
         return Detection(
-            box_px=box, center_px=refined[0], score=score, outline_px=refined[1], source="ssd"
+            box, refined[0], score, refined[1], source="ssd", proposal_score=proposal_score
         )
 
     def detect(self, image_bgr: np.ndarray) -> list[Detection]:
@@ -224,7 +236,7 @@ class SsdDetector(Detector):
         scores: np.ndarray,
     ) -> list[Detection]:
         verified = self._verify(image_bgr, boxes_px, centers_px, scores)
-        detections = self.operate(verified, self.no_h_shape_factor, self.score_threshold)
+        detections = self.operate(verified, self.point)
         if self.second_opinion and not any(d.score >= SCORE_THRESHOLD for d in detections):
             agreed = self._second_opinion(image_bgr, boxes_px, scores)
             agreed = [d for d in agreed if d.score >= self.score_threshold]
@@ -278,17 +290,11 @@ class SsdDetector(Detector):
         ]
         return Sighting(detections, candidates)
 
-    def operate(
-        self, verified: list[Detection], no_h_shape_factor: float, threshold: float
-    ) -> list[Detection]:
-        """The detections at an operating point: a box without the H's outline keeps
-        ``no_h_shape_factor`` of its score (the outline is evidence its crop lacks), then the
+    def operate(self, verified: list[Detection], point: OperatingPoint) -> list[Detection]:
+        """The detections at an operating point: each box scored by ``point``, then its
         threshold, then NMS on the verified boxes."""
-        factor = no_h_shape_factor if self.verifier is not None else 1.0
-        out = [
-            d if d.outline_px is not None else replace(d, score=d.score * factor) for d in verified
-        ]
-        out = sorted((d for d in out if d.score >= threshold), key=lambda d: -d.score)
+        out = [replace(d, score=point.score(d)) for d in verified]
+        out = sorted((d for d in out if d.score >= point.threshold), key=lambda d: -d.score)
         return _suppress(out, self.nms_iou)[: self.max_detections]
 
 

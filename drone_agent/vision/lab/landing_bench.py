@@ -55,6 +55,7 @@ from drone_agent.sim.world import World
 from drone_agent.vision import detectors
 from drone_agent.vision.config import DescentProfile, EstimateFilter, LandingConfig
 from drone_agent.vision.detectors import DETECTOR_NAMES, Detector, make_detector
+from drone_agent.vision.detectors.operating_point import OperatingPoint
 from drone_agent.vision.fisheye import CameraCalibration
 from drone_agent.vision.lab import autopilot_bench
 from drone_agent.vision.lab.landing_figures import figure7, height_bands, summarize
@@ -143,10 +144,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument(
         "--operating-point",
         type=float,
-        nargs=2,
-        metavar=("FACTOR", "THRESHOLD"),
-        help="the SSD's outline penalty and score threshold (`operating_point` chooses them; "
-        "default: the detector's own)",
+        nargs=3,
+        metavar=("THRESHOLD", "ODDS", "PROPOSAL"),
+        help="the SSD's score threshold, confirmed odds and confirming proposal score "
+        "(`operating_point` chooses them; default: the detector's own)",
     )
     p.add_argument(
         "--profile",
@@ -198,10 +199,11 @@ def main(argv: list[str] | None = None) -> int:
         p.error("--runs must be at least 1")
     if not 0 <= args.latency_steps <= 20:
         p.error("--latency-steps must be within 0..20")
-    if args.operating_point and not (
-        0.0 < args.operating_point[0] <= 1.0 and 0.0 < args.operating_point[1] < 1.0
-    ):
-        p.error("--operating-point: the factor must be within (0, 1] and the threshold (0, 1)")
+    if args.operating_point:
+        try:
+            OperatingPoint(*args.operating_point)
+        except ValueError as exc:
+            p.error(f"--operating-point: {exc}")
     args.noise = GNSS_RECEIVERS[args.gnss]
     try:
         overrides = _overrides(args.set)
@@ -222,7 +224,12 @@ def main(argv: list[str] | None = None) -> int:
     try:
         options = detectors.ssd_model_options(args) if args.detector == "ssd" else {}
         if args.operating_point and args.detector == "ssd":
-            options["no_h_shape_factor"], options["score_threshold"] = args.operating_point
+            threshold, odds, proposal = args.operating_point
+            options |= {
+                "score_threshold": threshold,
+                "confirmed_odds": odds,
+                "confirming_proposal": proposal,
+            }
         detector = make_detector(args.detector, lens=CameraCalibration.load().model, **options)
     except (ValueError, FileNotFoundError) as exc:
         print(f"error: {exc}", file=sys.stderr)

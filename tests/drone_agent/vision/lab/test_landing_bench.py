@@ -26,7 +26,7 @@ def test_one_run_lands_on_the_marker_and_ends_with_the_figures(
     figure = tmp_path / "fig7.png"
     argv = ["--runs", "1", "--seed", "3", "--figure", str(figure)]
     # The committed SSD named as a candidate would be, at its own operating point.
-    candidate = ["--model", str(DEFAULT_MODEL_PATH), "--operating-point", "0.9", "0.89"]
+    candidate = ["--model", str(DEFAULT_MODEL_PATH), "--operating-point", "0.98", "2", "0.4"]
     assert landing_bench.main([*argv, *candidate, "--set", "acquire_timeout_s=12"]) == 0
     out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     for key in (
@@ -45,7 +45,7 @@ def test_one_run_lands_on_the_marker_and_ends_with_the_figures(
     assert 0.0 < out["true_rmse_m"] < 0.3
     assert out["settings"] == {"acquire_timeout_s": 12} and out["latency_steps"] == 1
     assert out["model"] == str(DEFAULT_MODEL_PATH) and out["verifier"] is None
-    assert out["operating_point"] == [0.9, 0.89]
+    assert out["operating_point"] == [0.98, 2.0, 0.4]
     bands = {(b["from_m"], b["to_m"]): b for b in out["height_bands"]}
     low, high = bands[(1.0, 3.0)], bands[(6.0, 11.0)]
     assert low["fixes"] > 0 and high["fixes"] > 0
@@ -106,8 +106,9 @@ def test_height_bands_pool_every_run_by_height() -> None:
         ["--set", "acquire_timeout_s"],
         ["--set", "acquire_timeout_s=-3"],
         ["--latency-steps", "-1"],
-        ["--operating-point", "0", "0.89"],
-        ["--operating-point", "0.9", "1"],
+        ["--operating-point", "1", "2", "0.4"],
+        ["--operating-point", "0.98", "0.5", "0.4"],
+        ["--operating-point", "0.98", "2"],
     ],
 )
 def test_bad_arguments_are_refused(bad: list[str]) -> None:

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from drone_agent.vision.detectors.base import Detection
-from drone_agent.vision.detectors.ssd import SCORE_THRESHOLD, SsdDetector
+from drone_agent.vision.detectors.operating_point import OperatingPoint
+from drone_agent.vision.detectors.ssd import SsdDetector
 from drone_agent.vision.fisheye import CameraCalibration
 from drone_agent.vision.lab import operating_point as op
 from drone_agent.vision.lab.dataset import SceneSampler
@@ -23,7 +24,7 @@ def test_the_replay_gives_what_detect_gives_at_the_detectors_own_point() -> None
     seen = 0
     for i in range(12):
         image = sampler.sample(i, with_marker=i % 4 != 3).image
-        replayed = floor.operate(floor.verified(image), detector.no_h_shape_factor, SCORE_THRESHOLD)
+        replayed = floor.operate(floor.verified(image), detector.point)
         assert replayed == detector.detect(image)
         seen += len(replayed)
     assert seen > 0, "no frame had a detection: the comparison proved nothing"
@@ -36,10 +37,12 @@ def _frame(band: str, boxes: list[tuple[float, float, float, float]]) -> Labelle
     )
 
 
+def _points(*thresholds: float) -> list[OperatingPoint]:
+    return [OperatingPoint(t, 1.0, 1.0) for t in thresholds]
+
+
 def test_the_chosen_point_has_the_most_worst_seed_recall_within_the_false_detection_bound() -> None:
-    detector = SsdDetector(
-        verifier_path=None
-    )  # operate() needs no network; no verifier: no penalty
+    detector = SsdDetector(verifier_path=None)  # operate() needs no network
     pad = (10.0, 10.0, 50.0, 50.0)
 
     outline = np.array([[20.0, 20.0], [40.0, 20.0], [40.0, 40.0], [20.0, 40.0]])
@@ -50,19 +53,43 @@ def test_the_chosen_point_has_the_most_worst_seed_recall_within_the_false_detect
             (_frame("no pad", []), [Detection(pad, (30.0, 30.0), false_score, outline)]),
         ]
 
-    thresholds = (0.8, 0.9, 0.95)
+    points = _points(0.8, 0.9, 0.95)
+    p80, _, p95 = points
     # Seed A: the pad at 0.92, a look-alike at 0.85; seed B: the pad at 0.97, a look-alike at 0.93.
-    a = op.replay(detector, kept(0.92, 0.85), (1.0,), thresholds)
-    b = op.replay(detector, kept(0.97, 0.93), (1.0,), thresholds)
-    assert (a[(1.0, 0.8)].hits, a[(1.0, 0.8)].false_on_empty) == (1, 1)
-    assert (a[(1.0, 0.95)].hits, b[(1.0, 0.95)].hits) == (0, 1)
+    a = op.replay(detector, kept(0.92, 0.85), points)
+    b = op.replay(detector, kept(0.97, 0.93), points)
+    assert (a[p80].hits, a[p80].false_on_empty) == (1, 1)
+    assert (a[p95].hits, b[p95].hits) == (0, 1)
     # 0.8 and 0.9 let a look-alike through on seed B (1 in 1 frame); 0.95 is clean but finds
     # seed A's pad no more: the one point within bounds.
-    assert op.choose({0: a, 1: b}, max_false_per_1000=1.0) == (1.0, 0.95)
-    assert op.choose({0: a}, max_false_per_1000=1.0) == (1.0, 0.9)
-    assert op.choose({0: a, 1: b}, max_false_per_1000=0.0) == (1.0, 0.95)
-    never = op.replay(detector, kept(0.92, 0.99), (1.0,), thresholds)
+    assert op.choose({0: a, 1: b}, max_false_per_1000=1.0) == p95
+    assert op.choose({0: a}, max_false_per_1000=1.0) == points[1]
+    assert op.choose({0: a, 1: b}, max_false_per_1000=0.0) == p95
+    never = op.replay(detector, kept(0.92, 0.99), points)
     assert op.choose({0: never}, max_false_per_1000=1.0) is None
+
+
+def test_a_confirmed_pad_passes_below_the_threshold_an_unconfirmed_look_alike_does_not() -> None:
+    detector = SsdDetector(verifier_path=None)
+    pad, other = (10.0, 10.0, 50.0, 50.0), (100.0, 10.0, 140.0, 50.0)
+    # The verifier doubts the pad (0.96) but the network is sure of it (0.6); it is surer of a
+    # look-alike (0.97) that the network scored 0.1 and whose crop shows no H.
+    kept = [
+        (
+            _frame("1-3 m", [pad]),
+            [
+                Detection(pad, (30.0, 30.0), 0.96, proposal_score=0.6),
+                Detection(other, (120.0, 30.0), 0.97, proposal_score=0.1),
+            ],
+        ),
+    ]
+    plain, confirming = OperatingPoint(0.98, 1.0, 0.35), OperatingPoint(0.98, 3.0, 0.35)
+    tallies = op.replay(detector, kept, [plain, confirming])
+    assert tallies[plain].hits == 0
+    assert tallies[confirming].hits == 1
+    found = detector.operate(kept[0][1], confirming)
+    assert [d.box_px for d in found] == [pad]
+    assert found[0].score == pytest.approx(0.96 * 3 / (0.04 + 0.96 * 3))  # odds 24 -> 72
 
 
 def test_with_confidence_a_few_false_detections_in_a_few_thousand_frames_are_not_enough() -> None:
@@ -71,7 +98,7 @@ def test_with_confidence_a_few_false_detections_in_a_few_thousand_frames_are_not
     def seeds(false: list[int], recall: float) -> list[op.PointTally]:
         return [op.PointTally(round(1000 * recall), 1000, f, 3000) for f in false]
 
-    loose, strict = (0.95, 0.93), (0.95, 0.94)
+    loose, strict = OperatingPoint(0.93, 1.0, 1.0), OperatingPoint(0.94, 1.0, 1.0)
     per_seed = {
         seed: {loose: a, strict: b}
         for seed, a, b in zip(
@@ -92,34 +119,37 @@ def test_the_command_prints_the_grid_and_its_choice_as_json(
     capsys: pytest.CaptureFixture[str],
 ) -> None:
     argv = ["--seeds", "5", "--per-band", "1", "--negatives", "4"]
-    assert op.main([*argv, "--factors", "0.9,1", "--thresholds", "0.85,0.95"]) == 0
+    grid = ["--thresholds", "0.95,0.85", "--confirmed-odds", "1,2", "--confirming-proposals", "0.3"]
+    assert op.main([*argv, *grid]) == 0
     out = capsys.readouterr().out.strip().splitlines()
     result = json.loads(out[-1])
     assert result["confidence"] == 0.95
-    assert [(r["factor"], r["threshold"]) for r in result["grid"]] == [
-        (0.9, 0.85),
-        (0.9, 0.95),
-        (1.0, 0.85),
-        (1.0, 0.95),
+    assert [(r["threshold"], r["confirmed_odds"]) for r in result["grid"]] == [
+        (0.85, 1.0),
+        (0.85, 2.0),
+        (0.95, 1.0),
+        (0.95, 2.0),
     ]
     for row in result["grid"]:
+        assert row["confirming_proposal"] == 0.3
         assert row["seeds"]["5"]["empty_frames"] == 4
         assert 0.0 <= row["seeds"]["5"]["recall"] <= 1.0
-    # Higher threshold, same factor: never more recall, never more false detections.
-    for f in (0.9, 1.0):
-        lo, hi = (
-            next(r for r in result["grid"] if r["factor"] == f and r["threshold"] == t)
-            for t in (0.85, 0.95)
-        )
-        assert hi["seeds"]["5"]["recall"] <= lo["seeds"]["5"]["recall"]
-        assert hi["seeds"]["5"]["false_detections"] <= lo["seeds"]["5"]["false_detections"]
+    rows = {(r["threshold"], r["confirmed_odds"]): r["seeds"]["5"] for r in result["grid"]}
+    # A higher threshold never finds more or errs more; nor do smaller odds.
+    for k in (1.0, 2.0):
+        assert rows[(0.95, k)]["recall"] <= rows[(0.85, k)]["recall"]
+        assert rows[(0.95, k)]["false_detections"] <= rows[(0.85, k)]["false_detections"]
+    for t in (0.85, 0.95):
+        assert rows[(t, 1.0)]["recall"] <= rows[(t, 2.0)]["recall"]
+        assert rows[(t, 1.0)]["false_detections"] <= rows[(t, 2.0)]["false_detections"]
 
 
 @pytest.mark.parametrize(
     "bad",
     [
         ["--seeds", "0,a"],
-        ["--factors", "1.5"],
+        ["--confirmed-odds", "0.5"],
+        ["--confirming-proposals", "1.5"],
         ["--thresholds", "0.5,x"],
         ["--negatives", "0"],
         ["--confidence", "1"],

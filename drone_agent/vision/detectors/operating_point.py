@@ -1,0 +1,62 @@
+"""When the SSD's verified box is a detection: the threshold and what a second test adds.
+
+The verifier's probability alone must reach ``threshold``. A box a second,
+differently failing test confirms needs less: its odds (p / (1 - p)) are
+multiplied by ``confirmed_odds``, as a likelihood ratio would. Two tests confirm:
+the H's outline fitted in the box's crop (``classical.find_h``), and the network
+itself scoring the proposal at least ``confirming_proposal``. On real photographs
+the verifier, trained on renders, holds many true pads at 0.9-0.98 where the
+network or the outline agrees, and the renders' look-alikes it lets by at those
+scores have neither (``drone_agent/vision/MODEL.md``, "The operating point").
+``lab.operating_point`` chooses the three numbers from held-out renders.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from drone_agent.vision.detectors.base import Detection
+
+# operating_point --seeds 0,1,2,3 --negatives 3000: the most recall on the worst seed whose false
+# detections on renders without a pad stay within 1 per 1000 frames on every seed and, pooled,
+# with 95 % confidence.
+SCORE_THRESHOLD = 0.99
+CONFIRMED_ODDS = 5.0  # a confirmed box passes from a verifier probability of 0.952
+CONFIRMING_PROPOSAL = 0.35
+
+
+@dataclass(frozen=True, slots=True)
+class OperatingPoint:
+    threshold: float = SCORE_THRESHOLD
+    confirmed_odds: float = CONFIRMED_ODDS
+    confirming_proposal: float = CONFIRMING_PROPOSAL
+
+    def __post_init__(self) -> None:
+        if not 0.0 <= self.threshold < 1.0:
+            raise ValueError(f"operating threshold must be within [0, 1), got {self.threshold}")
+        if self.confirmed_odds < 1.0:
+            raise ValueError(f"confirmed odds must be at least 1, got {self.confirmed_odds}")
+        if not 0.0 <= self.confirming_proposal <= 1.0:
+            raise ValueError(
+                f"confirming proposal score must be within [0, 1], got {self.confirming_proposal}"
+            )
+
+    def confirmed(self, d: Detection) -> bool:
+        """Whether a second test agrees with the verifier on this box."""
+        return d.outline_px is not None or (
+            d.proposal_score is not None and d.proposal_score >= self.confirming_proposal
+        )
+
+    def score(self, d: Detection) -> float:
+        """The box's score at this point: the verifier's probability, its odds multiplied
+        where a second test confirms it."""
+        if not self.confirmed(d):
+            return d.score
+        k = self.confirmed_odds
+        return k * d.score / (1.0 - d.score + k * d.score) if d.score > 0.0 else 0.0
+
+    @property
+    def least_probability(self) -> float:
+        """The least verifier probability that can become a detection (a confirmed box's)."""
+        t, k = self.threshold, self.confirmed_odds
+        return t / (t + k * (1.0 - t))
