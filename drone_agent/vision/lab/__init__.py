@@ -7,7 +7,7 @@
 ``ssd_net``            the SSD's PyTorch network (the vehicle runs its ONNX export)
 ``quantize``           the verifier's int8 copy
 ``evaluate``           AP and centre scores per height band (``scoring``), rendered or real
-``operating_point``    the SSD's score threshold and outline penalty after a retrain
+``operating_point``    the SSD's threshold and what a confirmation adds, after a retrain
 ``landing_bench``      closed-loop landings in lock step (``landing_run``, ``landing_figures``)
 ``autopilot_bench``    the agent's own landings on a running autopilot over MAVLink
 ``progress``           the progress bar the lab's and the benchmarks' long runs draw

@@ -170,7 +170,7 @@ def print_table(
         if chosen_row and all(r[k] == v for k, v in chosen_row.items()):
             mark = "  <- chosen"
         print(
-            f"{r['threshold']:>6.2f} {r['confirmed_odds']:>5.2f} {r['confirming_proposal']:>5.2f}  "
+            f"{r['threshold']:>6.3f} {r['confirmed_odds']:>5.2f} {r['confirming_proposal']:>5.2f}  "
             f"{cells}{mark}"
         )
 
