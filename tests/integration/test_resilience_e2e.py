@@ -125,8 +125,13 @@ async def test_two_vehicles_deliver_at_once_without_cross_talk(
     # shared roof would be a 409 at the second start): B goes west from its own pad.
     home_b = at(B_HOME_NE_M[0], B_HOME_NE_M[1], home_a.alt_amsl)
     route_b = [home_b, at(-10.0, -120.0, route_a[1].alt_amsl), at(-10.0, -160.0, home_a.alt_amsl)]
+    # The default world has no pads on B's route: B lands by position, without a camera, and
+    # with no GPS error, or its drop (0.5 m from the point) would be a no-go whenever the error
+    # passed that (0.75 m in one run).
+    exact_gps = ["--gps-noise", "0", "--gps-drift", "0"]
     a, b = await asyncio.gather(
-        launch(system, gcs, "drone-a"), launch(system, gcs, "drone-b", home=home_b)
+        launch(system, gcs, "drone-a"),
+        launch(system, gcs, "drone-b", home=home_b, sim_args=exact_gps, camera=None),
     )
     da = await gcs.api.plan_delivery(a.vehicle.id, route_a)
     db = await gcs.api.plan_delivery(b.vehicle.id, route_b)
