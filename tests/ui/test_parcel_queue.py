@@ -51,6 +51,14 @@ def parcel_row(page: Page, code: str) -> Locator:
     return page.get_by_role("table", name="Parcels").locator(f"tr[data-parcel='{code}']")
 
 
+def search(page: Page, text: str) -> None:
+    """Search the parcels and wait until the filtered list has drawn: it replaces the
+    table's rows, so an editor opened before then would be wiped with them."""
+    with page.expect_response(lambda r: "/api/parcels?" in r.url and f"q={text}" in r.url):
+        page.get_by_label("Search parcels").fill(text)
+    expect(page.get_by_role("table", name="Parcels")).not_to_have_attribute("aria-busy", "true")
+
+
 def edit_dispatch(
     page: Page, code: str, pad: str | None = None, priority: str | None = None
 ) -> Locator:
@@ -120,7 +128,7 @@ def test_a_parcel_registered_with_a_pad_and_priority_is_queued_and_listed_by_dis
     assert {e["pad"]["name"] for e in ours} == {clinic["name"]}
 
     # The list shows pad and priority; an operator changes them on the parcel.
-    page.get_by_label("Search parcels").fill(prefix)
+    search(page, prefix)
     code = mine["tracking_code"]
     row = parcel_row(page, code)
     expect(row.locator("td[data-field=pad]")).to_have_text(clinic["name"])
@@ -176,7 +184,7 @@ def test_a_viewer_sees_pad_and_priority_and_changes_neither(
 
     log_in(page, "viewer")
     open_screen(page, "Parcels", "#/parcels")
-    page.get_by_label("Search parcels").fill(prefix)
+    search(page, prefix)
     row = parcel_row(page, parcel["tracking_code"])
     expect(row.locator("td[data-field=pad]")).to_have_text(quay["name"])
     expect(row.locator("td[data-field=priority]")).to_have_text("-7")

@@ -54,6 +54,8 @@ export class PagedTable<T> {
 
   async load(): Promise<void> {
     const seq = ++this.seq;
+    // Busy until the latest request has drawn: the rows on show are about to be replaced.
+    this.table.setAttribute("aria-busy", "true");
     try {
       const page = await this.o.fetch(PAGE_SIZE, this.offset);
       if (seq !== this.seq) return;
@@ -65,10 +67,12 @@ export class PagedTable<T> {
       const range = `${this.offset + 1}–${this.offset + page.items.length} of ${page.total}`;
       setText(this.count, page.total ? range : this.o.empty);
       setChildren(this.rows, ...page.items.map((item) => this.o.row(item)));
+      this.table.removeAttribute("aria-busy");
     } catch (err) {
       if (seq !== this.seq) return;
       const message = err instanceof Error ? err.message : String(err);
       setChildren(this.rows, h("tr", {}, h("td", { colspan: this.o.columns.length, class: "problem" }, message)));
+      this.table.removeAttribute("aria-busy");
     }
   }
 
