@@ -166,11 +166,13 @@ async def test_a_return_on_breach_holds_com_fail_act_t_first_then_returns_home()
             breach = await _breach(sim)
             assert breach["action"] == 3
             await first(tel.subscribe_flight_mode(), 5, lambda m: m == FlightMode.HOLD)
-            held_at = sim.truth()["time_s"]
             texts = [m.text for m in sim.gcs.of_type("STATUSTEXT")]
             assert "Failsafe activated: entering Hold for 5 seconds" in texts
             await first(tel.subscribe_flight_mode(), 15, lambda m: m == FlightMode.RETURN_TO_LAUNCH)
-            assert 4.0 <= sim.truth()["time_s"] - held_at <= 6.5
+            # Timed on the simulator's clock from the breach, when the Hold began: the mode
+            # reaches this test late on a loaded machine, so only the lower bound is tight.
+            held_s = sim.truth()["time_s"] - breach["time_s"]
+            assert 4.9 <= held_s <= 8.0, held_s
             assert sim.truth()["nav_state"] == "AUTO_RTL"
             assert "Failsafe activated" in [m.text for m in sim.gcs.of_type("STATUSTEXT")]
             await asyncio.sleep(1.0)
