@@ -175,8 +175,11 @@ class DropSettings(_Section):
     roof_alt_tolerance_m: float = Field(
         default=3.0, gt=0, le=50, description="landed altitude vs dp_n altitude"
     )
+    # PX4 opens the gripper at once and answers ACCEPTED only after PD_GRIPPER_TO (3 s); an
+    # autopilot running behind real time stretches that. Giving up early reports a parcel
+    # that has dropped as still aboard, so the wait is generous: the vehicle is on the ground.
     release_timeout_s: float = Field(
-        default=5.0, gt=0, le=60, description="wait for the gripper acknowledgement"
+        default=10.0, gt=0, le=60, description="wait for the gripper acknowledgement"
     )
     gripper_instance: int = Field(default=1, ge=0, le=255)
 

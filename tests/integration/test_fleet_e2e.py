@@ -38,6 +38,9 @@ from .conftest import (
 )
 
 ENDED = ("completed", "returned", "aborted", "failed")
+#: Four simulators at the e2e speed and four agents share the machine's cores: each
+#: falls further behind real time than one alone, and a loaded CI machine stretches it more.
+FLEET_TIMEOUT_S = 2 * FLIGHT_TIMEOUT_S
 
 
 @dataclass(frozen=True)
@@ -209,7 +212,7 @@ async def test_four_vehicles_deliver_at_once_through_dispatch_and_keep_separatio
         return True
 
     everyone = [gcs.process, *(p for d in drones.values() for p in d.processes)]
-    await wait_until("B's start to be accepted", b_started, FLIGHT_TIMEOUT_S, everyone, 1.0)
+    await wait_until("B's start to be accepted", b_started, FLEET_TIMEOUT_S, everyone, 1.0)
     a_then = await api.get_delivery(delivery["a"])
     assert a_then["status"] in ENDED, "B started while A was still under way"
 
@@ -222,7 +225,7 @@ async def test_four_vehicles_deliver_at_once_through_dispatch_and_keep_separatio
                         delivery[name],
                         lambda d: d["status"] in ENDED,
                         f"{name}'s delivery to end",
-                        FLIGHT_TIMEOUT_S,
+                        FLEET_TIMEOUT_S,
                         drones[name].processes,
                     )
                     for name in LAYOUT

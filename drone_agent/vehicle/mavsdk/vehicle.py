@@ -49,7 +49,7 @@ class MavsdkVehicle(Vehicle):
         discover_timeout_s: float = 10.0,
         mode_switch_retries: int = 5,
         mode_switch_wait_s: float = 1.0,
-        release_timeout_s: float = 5.0,
+        release_timeout_s: float = 10.0,
     ) -> None:
         self._url = url
         self._discover_timeout_s = discover_timeout_s
