@@ -67,12 +67,13 @@ export class PagedTable<T> {
       const range = `${this.offset + 1}–${this.offset + page.items.length} of ${page.total}`;
       setText(this.count, page.total ? range : this.o.empty);
       setChildren(this.rows, ...page.items.map((item) => this.o.row(item)));
-      this.table.removeAttribute("aria-busy");
     } catch (err) {
       if (seq !== this.seq) return;
       const message = err instanceof Error ? err.message : String(err);
       setChildren(this.rows, h("tr", {}, h("td", { colspan: this.o.columns.length, class: "problem" }, message)));
-      this.table.removeAttribute("aria-busy");
+    } finally {
+      // A newer request (a later filter, the step back above) clears it when it has drawn.
+      if (seq === this.seq) this.table.removeAttribute("aria-busy");
     }
   }
 
