@@ -4,10 +4,10 @@ The verifier's probability alone must reach ``threshold``. A box a second,
 differently failing test confirms needs less: its odds (p / (1 - p)) are
 multiplied by ``confirmed_odds``, as a likelihood ratio would. Two tests confirm:
 the H's outline fitted in the box's crop (``classical.find_h``), and the network
-itself scoring the proposal at least ``confirming_proposal``. On real photographs
-the verifier, trained on renders, holds many true pads at 0.9-0.98 where the
-network or the outline agrees, and the renders' look-alikes it lets by at those
-scores have neither (``drone_agent/vision/MODEL.md``, "The operating point").
+itself scoring the proposal at least ``confirming_proposal`` (1.0: never). On real
+photographs the verifier holds many true pads at 0.85-0.97 where the H's outline
+agrees, and the renders' look-alikes it lets by at those scores rarely show one
+(``drone_agent/vision/MODEL.md``, "The operating point").
 ``lab.operating_point`` chooses the three numbers from held-out renders.
 """
 
@@ -19,12 +19,13 @@ from drone_agent.vision.detectors.base import Detection
 
 # operating_point --seeds 0,1,2 --negatives 3000: the most recall on the worst seed whose false
 # detections on renders without a pad stay within 1 per 1000 frames on every seed and, pooled,
-# with 95 % confidence, at the verifier's own threshold. A higher one (0.99 with odds 5, chosen
-# on seeds 0-3) finds as much on the renders, but the e2e delivery on the simulator then loses
-# the roof pad again and again from 10 m down and lands by position.
-SCORE_THRESHOLD = 0.98
-CONFIRMED_ODDS = 2.0  # a confirmed box passes from a verifier probability of 0.961
-CONFIRMING_PROPOSAL = 0.35
+# with 95 % confidence. Only the H's outline confirms: with this verifier a network score as
+# confirmation lets look-alikes by on the renders. Check a new point with the e2e delivery too:
+# one chosen on seeds 0-3 with an earlier verifier (0.99, odds 5, the network confirming) found
+# as much on the renders, but the simulator's delivery then lost the roof pad from 10 m down.
+SCORE_THRESHOLD = 0.97
+CONFIRMED_ODDS = 5.0  # a box with the H's outline passes from a verifier probability of 0.866
+CONFIRMING_PROPOSAL = 1.0  # no network score confirms
 
 
 @dataclass(frozen=True, slots=True)

@@ -10,14 +10,16 @@ a few random ones, label every box by its IoU with the pads (≥ 0.5 a pad,
 < 0.35 not, between: box regression only; ``verifier.label_boxes``), cut the crops the runtime cuts
 (:func:`~drone_agent.vision.verifier.crops`), cache them under
 ``data/vision/``, then train a small CNN (binary cross-entropy on the label,
-smooth L1 on the box) with flips and quarter turns, and export
+smooth L1 on the box) with flips and quarter turns, the colour channels reordered
+(an H is an H on a sheet of any colour) and a third of the crops at lower contrast, and export
 ``models/h_verifier.onnx`` and its metadata JSON, and quantize it to the int8
 ``models/h_verifier_int8.onnx`` the detector runs (:mod:`~drone_agent.vision.lab.quantize`).
 Needs the ``train`` extra.
 
 Hard negatives: from epoch ``--mine-from`` on, every epoch starts by scoring
 all crops with the model so far; negatives it calls a pad with more than
-``HARD_PROBABILITY`` are drawn ``--hard-weight`` times as often that epoch.
+``HARD_PROBABILITY`` are drawn ``--hard-weight`` times as often that epoch, and pads
+it calls one with less than ``DOUBTED_PROBABILITY`` ``--doubted-weight`` times.
 The false detections left after the first epochs are look-alikes (ladders,
 crossed rings, parallel bars, letters), rare among the ~180 000 easy
 negatives of ground and roof; uniform sampling barely trains on them. So the
@@ -65,6 +67,9 @@ from drone_agent.vision.verifier import (
 PROPOSALS = 10  # the SSD's best boxes per frame learnt from (the runtime verifies verify_top)
 PROPOSAL_THRESHOLD = 0.01
 HARD_PROBABILITY = 0.2
+# A pad the model so far calls one with less than this is drawn --doubted-weight times as often:
+# on real photos the verifier doubted dim H's on coloured sheets and thin fonts far off normal.
+DOUBTED_PROBABILITY = 0.9
 # As many look-alike textures again as the scenes' 144 distractors: the false detections
 # the first verifiers let through were mostly M, N and W letters and ladders.
 CONFUSABLES = 144
@@ -235,8 +240,15 @@ def _augment(
     if torch.rand(1, generator=gen).item() < 0.5:  # transpose: x <-> y
         x = x.transpose(2, 3)
         b = b[:, [1, 0, 3, 2]]
+    if torch.rand(1, generator=gen).item() < 0.5:  # a sheet of another colour: BGR reordered
+        x = x[:, torch.randperm(3, generator=gen)]
     gain = 0.6 + 0.8 * torch.rand(x.shape[0], 1, 1, 1, generator=gen)
-    x = (x * gain).clamp_(0, 1)
+    # Low contrast, as a dim H on a coloured sheet: a third of the crops pulled to their mean.
+    keep = 1.0 - (torch.rand(x.shape[0], 1, 1, 1, generator=gen) < 1 / 3) * 0.65 * torch.rand(
+        x.shape[0], 1, 1, 1, generator=gen
+    )
+    mean = x.mean(dim=(1, 2, 3), keepdim=True)
+    x = ((mean + (x - mean) * keep) * gain).clamp_(0, 1)
     return x, (b - rest) / BOX_SCALE
 
 
@@ -261,15 +273,20 @@ def _epoch_order(
     x_all: torch.Tensor,
     y_all: torch.Tensor,
     gen: torch.Generator,
-) -> tuple[torch.Tensor, int]:
-    """This epoch's crop indices, hard negatives oversampled once mining starts; and their count."""
+) -> tuple[torch.Tensor, tuple[int, int]]:
+    """This epoch's crop indices, hard crops oversampled once mining starts; and how many
+    hard negatives and hard positives there were."""
     n = len(y_all)
     if epoch + 1 < args.mine_from:
-        return torch.randperm(n, generator=gen), 0
-    hard = (y_all == 0) & (_pad_probabilities(model, x_all, args.bf16) > HARD_PROBABILITY)
+        return torch.randperm(n, generator=gen), (0, 0)
+    p = _pad_probabilities(model, x_all, args.bf16)
+    hard = (y_all == 0) & (p > HARD_PROBABILITY)
+    doubted = (y_all == 1) & (p < DOUBTED_PROBABILITY)
     weights = torch.ones(n, dtype=torch.float64)
     weights[hard] = float(args.hard_weight)
-    return torch.multinomial(weights, n, replacement=True, generator=gen), int(hard.sum())
+    weights[doubted] = float(args.doubted_weight)
+    order = torch.multinomial(weights, n, replacement=True, generator=gen)
+    return order, (int(hard.sum()), int(doubted.sum()))
 
 
 def train(args: argparse.Namespace) -> dict[str, object]:
@@ -301,12 +318,14 @@ def train(args: argparse.Namespace) -> dict[str, object]:
     gen = torch.Generator().manual_seed(args.seed)
     history: list[tuple[float, float]] = []
     hard_negatives: list[int] = []
+    doubted_positives: list[int] = []
     step = 0
     t1 = time.monotonic()
     with Progress(total, "train verifier") as bar:
         for epoch in range(args.epochs):
-            order, n_hard = _epoch_order(model, args, epoch, x_all, y_all, gen)
+            order, (n_hard, n_doubted) = _epoch_order(model, args, epoch, x_all, y_all, gen)
             hard_negatives.append(n_hard)
+            doubted_positives.append(n_doubted)
             model.train()
             for idx in order.split(args.batch):
                 frac = step / total
@@ -333,7 +352,9 @@ def train(args: argparse.Namespace) -> dict[str, object]:
                 step += 1
                 history.append((cls.item(), box.item()))
                 recent = np.mean(history[-100:], axis=0)
-                bar.update(1, epoch=epoch + 1, hard=n_hard, cls=recent[0], box=recent[1])
+                bar.update(
+                    1, epoch=epoch + 1, hard=n_hard, doubted=n_doubted, cls=recent[0], box=recent[1]
+                )
     train_s = time.monotonic() - t1
     restore_norms(folded)
     model.eval()
@@ -377,6 +398,9 @@ def train(args: argparse.Namespace) -> dict[str, object]:
         "hard_weight": args.hard_weight,
         "hard_probability": HARD_PROBABILITY,
         "hard_negatives_per_epoch": hard_negatives,
+        "doubted_weight": args.doubted_weight,
+        "doubted_probability": DOUBTED_PROBABILITY,
+        "doubted_positives_per_epoch": doubted_positives,
         "render_minutes": round(render_s / 60, 1),
         "train_minutes": round(train_s / 60, 1),
         "final_loss": {"cls": round(float(last[0]), 4), "box": round(float(last[1]), 4)},
@@ -410,6 +434,12 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument(
         "--hard-weight", type=int, default=4, help="how much more often a hard negative is drawn"
     )
+    p.add_argument(
+        "--doubted-weight",
+        type=int,
+        default=1,
+        help="how much more often a pad the model doubts (< 0.9) is drawn once mining starts",
+    )
     args = parse_positive(
         p,
         argv,
@@ -421,6 +451,7 @@ def main(argv: list[str] | None = None) -> None:
         "width",
         "mine_from",
         "hard_weight",
+        "doubted_weight",
     )
     if args.confusables < 0:
         p.error("--confusables must not be negative")

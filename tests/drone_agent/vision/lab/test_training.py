@@ -166,6 +166,66 @@ def test_hard_frames_are_drawn_more_often_but_never_more_than_the_cap() -> None:
     assert 0.0 < learnt < rest
 
 
+def test_the_verifier_draws_pads_it_doubts_and_negatives_it_believes_more_often() -> None:
+    import argparse
+
+    import torch
+
+    from drone_agent.vision.lab import train_verifier as tv
+
+    class Fixed(torch.nn.Module):
+        """Calls crop k a pad with the probability its first pixel encodes."""
+
+        def forward(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+            p = x[:, 0, 0, 0].clamp(0.01, 0.99)
+            return torch.log(p / (1 - p)), torch.zeros(len(x), 4)
+
+    n = 3000
+    y = torch.zeros(n, dtype=torch.int64)
+    y[:1500] = 1
+    p = torch.full((n,), 0.5)
+    p[:100] = 0.3  # pads it doubts
+    p[100:1500] = 0.99  # pads it knows
+    p[1500:1600] = 0.6  # negatives it believes are pads
+    p[1600:] = 0.05
+    x = (p * 255).round().to(torch.uint8)[:, None, None, None].expand(n, 48, 48, 3).contiguous()
+    args = argparse.Namespace(mine_from=1, hard_weight=4, doubted_weight=3, bf16=False)
+    order, (hard, doubted) = tv._epoch_order(
+        Fixed(), args, 0, x, y, torch.Generator().manual_seed(0)
+    )
+    assert (hard, doubted) == (100, 100)
+    counts = torch.bincount(order, minlength=n).double()
+    known, easy = counts[100:1500].mean(), counts[1600:].mean()
+    assert 2.0 < counts[:100].mean() / known < 4.0
+    assert 3.0 < counts[1500:1600].mean() / easy < 5.0
+    early, (h0, d0) = tv._epoch_order(
+        Fixed(), argparse.Namespace(mine_from=2), 0, x, y, torch.Generator()
+    )
+    assert sorted(early.tolist()) == list(range(n)) and (h0, d0) == (0, 0)
+
+
+def test_the_verifier_sees_crops_in_other_colours_and_at_low_contrast_with_their_boxes() -> None:
+    import torch
+
+    from drone_agent.vision.lab import train_verifier as tv
+
+    gen = torch.Generator().manual_seed(1)
+    x = torch.zeros(64, 3, 48, 48)
+    x[:, 0] = 0.8  # a blue sheet
+    x[:, :, 16:32, 16:32] = 1.0  # with a white square on it
+    rest = torch.zeros(64, 4)
+    orders, contrasts = set(), []
+    for _ in range(40):
+        out, t = tv._augment(x.clone(), rest.clone(), gen)
+        assert torch.allclose(t, torch.zeros_like(t), atol=1e-5)  # a centred box stays centred
+        orders.add(int(out[:, :, 0, 0].mean(0).argmax()))  # the channel that carries the blue
+        spread = out.amax(dim=(1, 2, 3)) - out.amin(dim=(1, 2, 3))
+        contrasts.append(spread / out.mean(dim=(1, 2, 3)).clamp_min(1e-6))
+    assert orders == {0, 1, 2}
+    c = torch.cat(contrasts)
+    assert c.min() < 0.6 * c.median()  # some crops are pulled towards their mean
+
+
 @pytest.mark.parametrize(
     "bad",
     [
