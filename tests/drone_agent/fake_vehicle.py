@@ -63,6 +63,10 @@ class FakeVehicle(Vehicle):
         self.battery_pct = battery_pct
         self.connected = False
         self.refuse_mission_switches = 0
+        #: PX4's COM_DISARM_PRFLT: the next this many mission starts find the vehicle disarmed
+        #: (it was not in the air within 10 s of arming); PX4 takes the mode and stays on the
+        #: ground.
+        self.disarm_before_takeoff = 0
         #: Items PX4 would not accept (passed outside NAV_MC_ALT_RAD): each is flown past, on
         #: along its leg, until the mission is entered again (PX4 then issues it afresh).
         self.fly_past_items: list[int] = []
@@ -176,6 +180,9 @@ class FakeVehicle(Vehicle):
         if self.refuse_mission_switches > 0:
             self.refuse_mission_switches -= 1
             return Result.success()  # PX4: "accepted", yet the mode does not change
+        if self.disarm_before_takeoff > 0 and not self.in_air:
+            self.disarm_before_takeoff -= 1
+            self.armed = False
         self._enter(FlightMode.MISSION)
         if self._flying_past is not None:
             self._flying_past = None

@@ -18,10 +18,13 @@ import asyncio
 import itertools
 import json
 import math
+import time
+from collections.abc import AsyncIterator
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from drone_agent.sim.world import DEFAULT_WORLD_PATH, World
 from gcs_server.config import Settings
@@ -30,6 +33,7 @@ from tests.support.system import GcsProcess, System, wait_until
 
 from .conftest import (
     FLIGHT_TIMEOUT_S,
+    SPEED,
     Drone,
     assert_events_once_and_complete,
     launch,
@@ -38,9 +42,15 @@ from .conftest import (
 )
 
 ENDED = ("completed", "returned", "aborted", "failed")
-#: Four simulators at the e2e speed and four agents share the machine's cores: each
-#: falls further behind real time than one alone, and a loaded CI machine stretches it more.
-FLEET_TIMEOUT_S = 2 * FLIGHT_TIMEOUT_S
+#: Four simulators and four agents share two cores. At the e2e speed (5) each simulator sends
+#: its agent some 2 000 datagrams a second, and the agents, starved, lost a third of them at
+#: their full socket buffers: commands' answers with them. Half that speed keeps the link whole.
+FLEET_SPEED = min(SPEED, 2.5)
+#: Each falls further behind real time than one alone, and a loaded CI machine stretches it more.
+FLEET_TIMEOUT_S = 2 * FLIGHT_TIMEOUT_S * SPEED / FLEET_SPEED
+#: Over the whole scenario's waits, so that a stall fails with the processes' logs and not
+#: with the suite's per-test limit.
+TEST_TIMEOUT_S = FLEET_TIMEOUT_S + 120.0
 
 
 @dataclass(frozen=True)
@@ -129,6 +139,13 @@ def approach(a: Track, b: Track, horizontal_m: float, vertical_m: float) -> Appr
     )
 
 
+@pytest.fixture
+async def system(tmp_path: Path) -> AsyncIterator[System]:
+    async with System(tmp_path, speed=FLEET_SPEED) as s:
+        yield s
+
+
+@pytest.mark.timeout(TEST_TIMEOUT_S)
 async def test_four_vehicles_deliver_at_once_through_dispatch_and_keep_separation(
     system: System, gcs: GcsProcess
 ) -> None:
@@ -212,6 +229,7 @@ async def test_four_vehicles_deliver_at_once_through_dispatch_and_keep_separatio
         return True
 
     everyone = [gcs.process, *(p for d in drones.values() for p in d.processes)]
+    deadline = time.monotonic() + FLEET_TIMEOUT_S  # both waits share it
     await wait_until("B's start to be accepted", b_started, FLEET_TIMEOUT_S, everyone, 1.0)
     a_then = await api.get_delivery(delivery["a"])
     assert a_then["status"] in ENDED, "B started while A was still under way"
@@ -225,7 +243,7 @@ async def test_four_vehicles_deliver_at_once_through_dispatch_and_keep_separatio
                         delivery[name],
                         lambda d: d["status"] in ENDED,
                         f"{name}'s delivery to end",
-                        FLEET_TIMEOUT_S,
+                        deadline - time.monotonic(),
                         drones[name].processes,
                     )
                     for name in LAYOUT

@@ -19,7 +19,7 @@ import structlog
 from skydrop_contracts.enums import AgentState, EventKind
 from skydrop_contracts.geo import distance_m
 
-from ...vehicle.base import FlightMode, MissionItem, NavCommand, VehicleState
+from ...vehicle.base import FlightMode, MissionItem, NavCommand, Result, VehicleState
 from ..context import MissionContext
 from ..machine import Trigger
 from ..obstacles import stop_for_obstacle
@@ -29,6 +29,9 @@ log = structlog.get_logger(__name__)
 
 MISSION_MODES = frozenset({FlightMode.MISSION, FlightMode.TAKEOFF})
 HOLD_MODES = frozenset({FlightMode.HOLD})
+#: How long a started take-off may show disarmed on the ground before it is armed again.
+DISARMED_GRACE_S = 2.0
+DISARM_RESTARTS = 2
 ARMABLE_MODES = frozenset(
     {FlightMode.HOLD, FlightMode.MISSION, FlightMode.READY, FlightMode.TAKEOFF, FlightMode.POSCTL}
 )
@@ -69,7 +72,17 @@ class _MissionPhase(Phase):
 
 
 class _TakeoffBase(_MissionPhase):
-    """Done when airborne at the take-off item's altitude (or past it)."""
+    """Done when airborne at the take-off item's altitude (or past it).
+
+    PX4 disarms a vehicle that has not taken off within COM_DISARM_PRFLT of arming (10 s; a
+    slow link's late answers, or the home confirmation, can spend that): a started mission then
+    sits disarmed on the ground. The phase arms and starts it again, ``DISARM_RESTARTS`` times.
+    """
+
+    def __init__(self, ctx: MissionContext) -> None:
+        super().__init__(ctx)
+        self._disarmed_since: float | None = None
+        self._restarts = 0
 
     async def _arm_and_start(self) -> Trigger | None:
         vehicle = self.ctx.vehicle
@@ -88,17 +101,23 @@ class _TakeoffBase(_MissionPhase):
                 result = await self.ctx.command_mode(HOLD_MODES, vehicle.hold())
                 if not result.ok:
                     return await self.failed("switch to hold before arming", result)
-            result = await vehicle.arm()
-            f = self.ctx.settings.flight
-            for _ in range(f.arm_retries):
-                if result.ok:
-                    break
-                await asyncio.sleep(f.arm_retry_s)  # health checks settle a moment after a landing
-                result = await vehicle.arm()
-            if not result.ok:
-                return await self.failed("arm", result)
+            if (fault := await self._arm()) is not None:
+                return fault
         await self._armed()
+        if not vehicle.state().armed and (fault := await self._arm()) is not None:
+            return fault  # disarmed by the autopilot meanwhile
+        self._disarmed_since = None
         return await self._start()
+
+    async def _arm(self) -> Trigger | None:
+        vehicle, f = self.ctx.vehicle, self.ctx.settings.flight
+        result = await vehicle.arm()
+        for _ in range(f.arm_retries):
+            if result.ok:
+                break
+            await asyncio.sleep(f.arm_retry_s)  # health checks settle a moment after a landing
+            result = await vehicle.arm()
+        return None if result.ok else await self.failed("arm", result)
 
     async def _armed(self) -> None:
         """Armed at the take-off point, before the mission starts."""
@@ -116,7 +135,34 @@ class _TakeoffBase(_MissionPhase):
             )
         ):
             return Trigger.AIRBORNE
+        if (restart := await self._disarmed_on_the_ground(st)) is not None:
+            return restart
         return Trigger.FAULT if self.timed_out() else None
+
+    async def _disarmed_on_the_ground(self, st: VehicleState) -> Trigger | None:
+        """Arm and start again a mission the autopilot disarmed under before it took off."""
+        if st.armed or st.in_air:
+            self._disarmed_since = None
+            return None
+        now = self.ctx.clock()
+        if self._disarmed_since is None:
+            self._disarmed_since = now  # the state may lag the start by a heartbeat or two
+            return None
+        if now - self._disarmed_since < DISARMED_GRACE_S:
+            return None
+        if self._restarts >= DISARM_RESTARTS:
+            return await self.failed(
+                "take off",
+                Result.failure(
+                    f"the autopilot disarmed before take-off {self._restarts + 1} times"
+                ),
+            )
+        self._restarts += 1
+        await self.ctx.emit(
+            EventKind.WARNING,
+            "the autopilot disarmed before the take-off: arming and starting again",
+        )
+        return await self._arm_and_start()
 
 
 class TakeoffPhase(_TakeoffBase):

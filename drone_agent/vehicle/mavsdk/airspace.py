@@ -24,7 +24,7 @@ from skydrop_contracts.link import FenceZone
 from ..base import Result
 from ..obstacle_sensor import ObstacleScan
 from . import geofence
-from .calls import Stream
+from .calls import Stream, resend_unanswered
 
 log = structlog.get_logger(__name__)
 
@@ -67,7 +67,10 @@ class Airspace:
     async def upload_fence(self, zones: Sequence[FenceZone], breach_action: int) -> Result:
         try:
             async with asyncio.timeout(FENCE_TIMEOUT_S):
-                await geofence.upload(self._geofence, self._params, zones, breach_action)
+                await resend_unanswered(
+                    "fence upload",
+                    lambda: geofence.upload(self._geofence, self._params, zones, breach_action),
+                )
         except geofence.FenceError as exc:
             return Result.failure(f"fence refused: {exc}")
         except MavsdkError as exc:

@@ -20,9 +20,13 @@ from ..base import Result
 
 MAV_CMD_DO_GRIPPER = 211
 MAV_RESULT_ACCEPTED = 0
+MAV_RESULT_TEMPORARILY_REJECTED = 1
 MAV_RESULT_IN_PROGRESS = 5
 GRIPPER_SENDS = 3  # the command protocol's retransmissions when no answer comes
 GRIPPER_RESEND_S = 1.5
+#: Wait this long after IN_PROGRESS for the final answer before sending again: PX4 answers
+#: once PD_GRIPPER_TO (1 s by default, 3 s on the simulator) has passed.
+GRIPPER_FINAL_S = 5.0
 
 
 class Gripper:
@@ -62,11 +66,9 @@ class Gripper:
         try:
             for confirmation in range(GRIPPER_SENDS):
                 await self._send_command(instance, confirmation)
-                resend_at = loop.time() + GRIPPER_RESEND_S
-                in_progress = False
-                while (
-                    wait := min(deadline, resend_at if not in_progress else deadline) - loop.time()
-                ) > 0:
+                last = confirmation == GRIPPER_SENDS - 1
+                answer_by = deadline if last else loop.time() + GRIPPER_RESEND_S
+                while (wait := min(deadline, answer_by) - loop.time()) > 0:
                     try:
                         async with asyncio.timeout(wait):
                             ack = await acks.get()
@@ -74,13 +76,19 @@ class Gripper:
                         break
                     if ack.get("command") != MAV_CMD_DO_GRIPPER:
                         continue
-                    if ack.get("result") == MAV_RESULT_ACCEPTED:
+                    result = ack.get("result")
+                    if result == MAV_RESULT_ACCEPTED:
                         return Result.success("gripper acknowledged the release")
-                    if ack.get("result") != MAV_RESULT_IN_PROGRESS:
-                        return Result.failure(
-                            f"gripper release refused (MAV_RESULT {ack.get('result')})"
-                        )
-                    in_progress = True
+                    # A send again while the first is still under way is "temporarily rejected".
+                    under_way = result == MAV_RESULT_IN_PROGRESS or (
+                        result == MAV_RESULT_TEMPORARILY_REJECTED and confirmation > 0
+                    )
+                    if not under_way:
+                        return Result.failure(f"gripper release refused (MAV_RESULT {result})")
+                    # The final answer comes once the servo has had its time, sent once; if it
+                    # is lost, the next send is answered at once.
+                    if not last:
+                        answer_by = loop.time() + GRIPPER_FINAL_S
                 if loop.time() >= deadline:
                     break
             return Result.failure(

@@ -125,7 +125,10 @@ class Mission:
         for attempt in range(1, UPLOAD_ATTEMPTS + 1):
             # The mission protocol times out on a busy or lossy link; a fresh transfer usually goes through.
             result = await self._call(
-                "upload mission", lambda: self._plugin.upload_mission(raw), UPLOAD_TIMEOUT_S
+                "upload mission",
+                lambda: self._plugin.upload_mission(raw),
+                UPLOAD_TIMEOUT_S,
+                attempts=1,
             )
             if result.ok or attempt == UPLOAD_ATTEMPTS:
                 break

@@ -252,6 +252,28 @@ async def test_a_take_off_right_after_a_landing_disarms_first_and_arms_afresh(
     assert calls.index("disarm") < calls.index("arm") < calls.index("start_mission")
 
 
+async def test_a_mission_the_autopilot_disarmed_under_before_take_off_is_armed_again(
+    flight: Flight,
+) -> None:
+    """PX4 disarms a vehicle not in the air within COM_DISARM_PRFLT of arming (10 s, and a
+    slow link's retries spent it in the fleet e2e): the started mission sat disarmed on the
+    roof until the phase timed out. The take-off arms and starts again, and says so."""
+    flight.vehicle.disarm_before_takeoff = 1
+    await fly_to(flight, S.ENROUTE)
+    calls = flight.vehicle.calls
+    assert calls.count("arm") == 2 and calls.count("start_mission") == 2, calls
+    warnings = [e for e in await flight.events() if e.kind is K.WARNING]
+    assert any("disarmed before the take-off" in e.message for e in warnings), warnings
+
+
+async def test_a_take_off_disarmed_under_every_time_fails_with_the_reason(flight: Flight) -> None:
+    flight.vehicle.disarm_before_takeoff = 10
+    await fly_to(flight, S.FAILED)
+    errors = await flight.bodies(K.ERROR)
+    assert errors[0]["step"] == "take off"
+    assert flight.vehicle.calls.count("start_mission") == 3  # the first start and two more
+
+
 async def test_assignment_while_flying_is_refused(flight: Flight) -> None:
     await fly_to(flight, S.ENROUTE)
     await flight.assign(assignment(delivery_id=8))

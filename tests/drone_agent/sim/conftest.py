@@ -10,6 +10,7 @@ way a misbehaving client would.
 
 from __future__ import annotations
 
+import asyncio
 import contextlib
 import ctypes
 import json
@@ -30,6 +31,7 @@ from mavsdk.asyncio import ComponentType, Configuration, Mavsdk, System
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import common as mav
 
+from drone_agent.vehicle.mavsdk import MavsdkVehicle
 from tests.support.processes import REPO_ROOT
 from tests.support.services import free_port
 
@@ -184,6 +186,21 @@ def sim() -> Iterator[SimHandle]:
     """One vehicle shared by a test module (tests that need a fresh one start their own)."""
     with sim_process() as handle:
         yield handle
+
+
+@contextlib.asynccontextmanager
+async def agent_vehicle(url: str) -> AsyncIterator[MavsdkVehicle]:
+    """The agent's own MAVSDK adapter on ``url``, connected and past the boot's health checks."""
+    vehicle = MavsdkVehicle(url)
+    try:
+        assert (await vehicle.connect()).ok
+        for _ in range(100):
+            if vehicle.state().armable:
+                break
+            await asyncio.sleep(0.1)
+        yield vehicle
+    finally:
+        await vehicle.close()
 
 
 @contextlib.asynccontextmanager

@@ -321,20 +321,22 @@ async def test_mission_mode_is_refused_until_the_navigator_has_taken_a_new_uploa
     """PX4's navigator reads an upload back from dataman and checks it after the ACK: mission
     mode is refused for 0.1-0.2 s (seen on SITL SIH: five starts right after arming all
     refused), so a client must wait before it tries again, as the agent does."""
-    home = World.load().origin
-    plan = [
-        item(
-            0,
-            mav.MAV_CMD_NAV_TAKEOFF,
-            mav.MAV_FRAME_GLOBAL_INT,
-            home.lat,
-            home.lon,
-            home.alt_amsl + 5,
-        )
-    ]
     async with mavsdk_system(sim.api_url) as system:
         tel, action, mission = TelemetryAsync(system), ActionAsync(system), MissionRawAsync(system)
         await wait_healthy(tel)
+        # 5 m above wherever the module's vehicle stands (an earlier test may have landed it on
+        # the roof, above the world's origin: a take-off to origin + 5 m is over at once).
+        here = await first(tel.subscribe_position())
+        plan = [
+            item(
+                0,
+                mav.MAV_CMD_NAV_TAKEOFF,
+                mav.MAV_FRAME_GLOBAL_INT,
+                here.latitude_deg,
+                here.longitude_deg,
+                here.absolute_altitude_m + 5,
+            )
+        ]
         await mission.upload_mission(plan)
         await action.arm()
         with pytest.raises(MissionRawError) as refused:

@@ -4,26 +4,17 @@ where five immediate retries were all refused and a delivery failed at take-off)
 
 from __future__ import annotations
 
-import asyncio
-
 from drone_agent.sim.world import World
 from drone_agent.vehicle.base import MissionItem, NavCommand
-from drone_agent.vehicle.mavsdk import MavsdkVehicle
 from skydrop_contracts.geo import GeoPoint
-from tests.drone_agent.sim.conftest import sim_process
+from tests.drone_agent.sim.conftest import agent_vehicle, sim_process
 
 HOME = World.load().origin
 
 
 async def test_a_start_right_after_the_upload_is_retried_until_the_autopilot_takes_it() -> None:
     with sim_process(speed=1.0) as sim:
-        vehicle = MavsdkVehicle(sim.api_url)
-        try:
-            assert (await vehicle.connect()).ok
-            for _ in range(100):  # the boot's health checks
-                if vehicle.state().armable:
-                    break
-                await asyncio.sleep(0.1)
+        async with agent_vehicle(sim.api_url) as vehicle:
             assert (await vehicle.arm()).ok
             up = GeoPoint(lat=HOME.lat, lon=HOME.lon, alt_amsl=HOME.alt_amsl + 5.0)
             assert (await vehicle.upload_mission([MissionItem(NavCommand.TAKEOFF, up)])).ok
@@ -31,5 +22,3 @@ async def test_a_start_right_after_the_upload_is_retried_until_the_autopilot_tak
             assert started.ok, started.message
             assert started.message == "mission mode after 2 attempt(s)"  # the first was refused
             assert (await vehicle.land()).ok
-        finally:
-            await vehicle.close()
