@@ -254,8 +254,8 @@ async def settled_drift_m(drone: Drone, sim_seconds: float, settle_s: float = 1.
 
 
 def story(delivery: dict[str, Any]) -> str:
-    """The delivery's last events, for assertion messages."""
+    """The delivery's whole event list, for assertion messages: a failure late in a flight
+    often starts early in it (a roof landing that ended by position, say)."""
     return "\n".join(
-        f"{e['seq']} {e['kind']} [{e['agent_state']}] {e['message']}"
-        for e in delivery["events"][-25:]
+        f"{e['seq']} {e['kind']} [{e['agent_state']}] {e['message']}" for e in delivery["events"]
     )
