@@ -70,8 +70,9 @@ class LandingConfig(BaseModel):
 
     # -- guidance v = R(psi) (Kp e + Kd de/dt), gains per body axis (forward, right)
     kp: tuple[Gain, Gain] = Field(
-        (2.0, 2.0),
-        description="proportional gains, 1/s (capped by loop_gain_limit on a slow loop)",
+        (4.0, 4.0),
+        description="proportional gains, 1/s (capped by loop_gain_limit on a slow loop); a "
+        "stiffer loop holds the vehicle over the pad in the gusts of the blind last metre",
     )
     kd: tuple[Gain, Gain] = Field(
         (0.15, 0.15), description="derivative gains (on the relative velocity), dimensionless"

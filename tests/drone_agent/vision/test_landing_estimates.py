@@ -144,5 +144,6 @@ def test_gps_wander_does_not_move_the_estimate_in_the_odometry_frame(
     navigation = Scenario(renderer, world, config, (2.0, 1.0, -10.0))
     navigation.gps_wander_m_s = wander
     last = navigation.run(180.0)
-    assert last.touchdown and np.hypot(*(navigation.vehicle.pos[:2] - navigation.truth[:2])) < 0.05
+    # On the pad, less the frame's 4 cm/s wander over the blind last metre flown on a held fix.
+    assert last.touchdown and np.hypot(*(navigation.vehicle.pos[:2] - navigation.truth[:2])) < 0.08
     assert np.hypot(*(known(last.estimate_ned_m)[:2] - anchored)) > 0.5

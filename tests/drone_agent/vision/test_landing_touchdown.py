@@ -34,9 +34,12 @@ def test_a_gust_in_the_last_stage_holds_the_height_until_back_over_the_pad(
     sc.vehicle.vel[:2] = (2.0, 0.0)  # a gust carries it off
     step = sc.run(DT, until_done=False)
     assert step.velocity_ned_m_s[2] == 0.0
-    sc.run(0.5, until_done=False)
-    assert np.hypot(*(sc.vehicle.pos[:2] - sc.truth[:2])) > 0.2  # off the pad, still in the air
-    assert not sc.steps[-1].touchdown
+    offsets = []
+    for _ in range(10):  # 0.5 s: carried off the pad, held in the air, steered back
+        step = sc.run(DT, until_done=False)
+        offsets.append(float(np.hypot(*(sc.vehicle.pos[:2] - sc.truth[:2]))))
+        assert not step.touchdown
+    assert max(offsets) > 0.2
     last = sc.run(30.0)
     assert last.touchdown
     assert np.hypot(*(sc.vehicle.pos[:2] - sc.truth[:2])) < LandingConfig().final_gate_m
@@ -65,7 +68,7 @@ def test_a_dip_of_the_range_under_a_held_height_is_not_a_touchdown(
     while known(sc.sample().range_m) > 0.25:
         sc.run(DT, until_done=False)
     sc.vehicle.vel[:2] = (2.0, 0.0)  # a gust, then a wind that keeps it 0.4 m off
-    sc.vehicle.wind[:2] = (0.4 * config.kp[0], 0.0)
+    sc.vehicle.wind[:2] = (0.5 * config.kp[0], 0.0)
     sc.dip_every = 3
     sc.run(4.0, until_done=False)
     held = sc.steps[-40:]
