@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Literal
 
 import cv2
 import numpy as np
@@ -29,6 +30,7 @@ from drone_agent.vision.detectors.base import Detection, Detector, check_frame
 from drone_agent.vision.fisheye import FisheyeModel, densified
 
 H_HEIGHT = 0.60  # of the pad side (drone_agent.sim.camera.designs)
+Segmentation = Literal["local", "global"]
 _CANON = (21, 30)  # (width, height) of the canonical H patch
 H_TEMPLATE_OUTLINE = np.array(  # the H, 42 units wide and 60 tall
     [
@@ -227,12 +229,18 @@ def find_h(
     levels: int = 4,
     oblique: bool = False,
     near: tuple[float, float, float] | None = None,
+    segmentation: Segmentation = "local",
 ) -> list[HBlob]:
     """All H blobs of a grayscale image, best first, in its pixel coordinates.
 
     ``oblique`` also fits the template by an affine map: for a crop known to hold a pad (the
     SSD's refinement). On a whole frame it finds H's in hundreds of texture blobs.
     ``near`` (x, y, radius px): only the H's centred within it (the rest cost the fits for nothing).
+    ``segmentation``: "local", both polarities of a local-mean threshold; "global", of one Otsu
+    threshold of the image's central half, for a crop centred on a pad. There the pad's sheet and
+    its H fill the centre, so one threshold splits them even where the local one cannot: an H of
+    low contrast (under its 15 grey levels), or strokes wider than its window, whose outline it
+    breaks up or joins to a shadow.
     """
     found: list[HBlob] = []
     img = gray
@@ -246,11 +254,7 @@ def find_h(
             if near is None
             else ((near[0] + 0.5) / scale - 0.5, (near[1] + 0.5) / scale - 0.5, near[2] / scale)
         )
-        for polarity in (cv2.THRESH_BINARY, cv2.THRESH_BINARY_INV):
-            c = (
-                -15 if polarity == cv2.THRESH_BINARY else 15
-            )  # pads are painted for contrast; textures are not
-            mask = cv2.adaptiveThreshold(img, 255, cv2.ADAPTIVE_THRESH_MEAN_C, polarity, 31, c)
+        for mask in _masks(img, segmentation):
             contours, _ = cv2.findContours(mask, cv2.RETR_LIST, cv2.CHAIN_APPROX_SIMPLE)
             for cnt in contours:
                 res = _is_h(cnt, min_area=min_area, oblique=oblique, near=level_near)
@@ -277,6 +281,21 @@ def find_h(
         img = cv2.pyrDown(img)
         scale *= 2.0
     return _dedupe(found)
+
+
+def _masks(img: np.ndarray, segmentation: Segmentation) -> list[np.ndarray]:
+    """Both polarities of the image's threshold (``find_h``'s ``segmentation``)."""
+    if segmentation == "local":
+        return [  # pads are painted for contrast; textures are not
+            cv2.adaptiveThreshold(img, 255, cv2.ADAPTIVE_THRESH_MEAN_C, cv2.THRESH_BINARY, 31, -15),
+            cv2.adaptiveThreshold(
+                img, 255, cv2.ADAPTIVE_THRESH_MEAN_C, cv2.THRESH_BINARY_INV, 31, 15
+            ),
+        ]
+    h, w = img.shape[:2]
+    centre = np.ascontiguousarray(img[h // 4 : h - h // 4, w // 4 : w - w // 4])
+    t, _ = cv2.threshold(centre, 0, 255, cv2.THRESH_BINARY + cv2.THRESH_OTSU)
+    return [cv2.threshold(img, t, 255, p)[1] for p in (cv2.THRESH_BINARY, cv2.THRESH_BINARY_INV)]
 
 
 def _dedupe(blobs: list[HBlob]) -> list[HBlob]:

@@ -17,14 +17,14 @@ from dataclasses import dataclass
 
 from drone_agent.vision.detectors.base import Detection
 
-# operating_point --seeds 0,1,2 --negatives 3000: the most recall on the worst seed whose false
+# operating_point --seeds 0,1,2,3 --negatives 3000: the most recall on the worst seed whose false
 # detections on renders without a pad stay within 1 per 1000 frames on every seed and, pooled,
 # with 95 % confidence. Only the H's outline confirms: with this verifier a network score as
 # confirmation lets look-alikes by on the renders. Check a new point with the e2e delivery too:
 # one chosen on seeds 0-3 with an earlier verifier (0.99, odds 5, the network confirming) found
 # as much on the renders, but the simulator's delivery then lost the roof pad from 10 m down.
-SCORE_THRESHOLD = 0.97
-CONFIRMED_ODDS = 5.0  # a box with the H's outline passes from a verifier probability of 0.866
+SCORE_THRESHOLD = 0.985
+CONFIRMED_ODDS = 8.0  # a box with the H's outline passes from a verifier probability of 0.891
 CONFIRMING_PROPOSAL = 1.0  # no network score confirms
 
 

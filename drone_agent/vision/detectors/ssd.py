@@ -69,6 +69,10 @@ SECOND_OPINION_TOP = 3
 # renders at 1 (that of the SSD alone) and gains 0.21 -> 0.25 there (held-out seed 0).
 SECOND_OPINION_SCORE = 0.8
 SECOND_OPINION_PROPOSAL = 0.05  # the least network score of a proposal the H test looks at
+# The H's height in a pad's box, as a fraction of the box's longer side. A drawn pad's H is 0.6
+# of its box; a printed sheet's box can be the whole sheet turned 45° (1.4 × its side) around
+# an H of 40-60 % of the sheet: down to 0.28 of the box (realset/px4_pads' sheets).
+H_IN_BOX = (0.21, 0.96)
 
 
 class SsdDetector(Detector):
@@ -379,18 +383,27 @@ def refine_center(
     # Centroids further than 0.35 side from the guess are dropped below; the search stops at
     # 0.5 side, which leaves room for the undistorted centroid's shift.
     near = ((guess[0] - cx0 + 0.5) * up - 0.5, (guess[1] - cy0 + 0.5) * up - 0.5, 0.5 * side * up)
-    for blob in find_h(crop, min_side_px=0.25 * side * up, oblique=True, near=near):
-        c = ((blob.center_px[0] + 0.5) / up - 0.5 + cx0, (blob.center_px[1] + 0.5) / up - 0.5 + cy0)
-        outline = (blob.outline_px + 0.5) / up - 0.5 + (cx0, cy0)
-        if lens is not None:
-            c = undistorted_centroid(outline, lens) or c
-        expected_h = 0.6 * side
-        if not 0.5 * expected_h <= blob.height_px / up <= 1.6 * expected_h:
-            continue
-        d = math.dist(c, guess)
-        if d > 0.35 * side:
-            continue
-        rank = d - 5.0 * blob.score
-        if best is None or rank < best[0]:
-            best = (rank, c, outline)
-    return (best[1], best[2]) if best is not None else None
+    least_h, most_h = H_IN_BOX
+    # Otsu's threshold only where the local one finds no H: most crops need no second look.
+    for segmentation in ("local", "global"):
+        for blob in find_h(
+            crop, min_side_px=0.15 * side * up, oblique=True, near=near, segmentation=segmentation
+        ):
+            c = (
+                (blob.center_px[0] + 0.5) / up - 0.5 + cx0,
+                (blob.center_px[1] + 0.5) / up - 0.5 + cy0,
+            )
+            outline = (blob.outline_px + 0.5) / up - 0.5 + (cx0, cy0)
+            if lens is not None:
+                c = undistorted_centroid(outline, lens) or c
+            if not least_h * side <= blob.height_px / up <= most_h * side:
+                continue
+            d = math.dist(c, guess)
+            if d > 0.35 * side:
+                continue
+            rank = d - 5.0 * blob.score
+            if best is None or rank < best[0]:
+                best = (rank, c, outline)
+        if best is not None:
+            return best[1], best[2]
+    return None

@@ -1,7 +1,7 @@
 """Choose the SSD's operating point: the threshold and what a second test's confirmation adds.
 
-    python -m drone_agent.vision.lab.operating_point --seeds 0,1,2 --negatives 3000
-    python -m drone_agent.vision.lab.evaluate --seed 3 --negatives 3000   # check it
+    python -m drone_agent.vision.lab.operating_point --seeds 0,1,2,3 --negatives 3000
+    python -m drone_agent.vision.lab.evaluate --seed 4 --negatives 3000   # check it
 
 Runs the detector once per held-out frame (``evaluate``'s renders), keeps every
 verified box with its probability, the network's score and, where its crop showed it,
@@ -35,7 +35,7 @@ from drone_agent.vision.lab.dataset import number_list, seed_list
 from drone_agent.vision.lab.evaluate import BANDS_M, LabelledFrame, rendered_frames, score_frame
 from drone_agent.vision.lab.progress import Progress
 
-THRESHOLDS = (0.97, 0.975, 0.98)
+THRESHOLDS = (0.97, 0.975, 0.98, 0.985, 0.99)
 CONFIRMED_ODDS = (1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0)  # 1.0: no confirmation
 CONFIRMING_PROPOSALS = (0.25, 0.3, 0.35, 0.4, 0.5, 1.0)  # 1.0: only the outline confirms
 
@@ -179,7 +179,7 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    p.add_argument("--seeds", type=seed_list, default=[0, 1, 2], help="held-out set seeds")
+    p.add_argument("--seeds", type=seed_list, default=[0, 1, 2, 3], help="held-out set seeds")
     add_ssd_model_options(p, allow_no_verifier=False)
     p.add_argument("--per-band", type=int, default=250, help="frames with a pad per height band")
     p.add_argument("--negatives", type=int, default=3000, help="frames without a pad per seed")

@@ -22,6 +22,7 @@ from drone_agent.vision.detectors.ssd import (
     REFINE_MAX_SIDE_PX,
     SsdDetector,
     classical_h_near,
+    refine_center,
 )
 from drone_agent.vision.fisheye import CameraCalibration, rotation_from_rpy
 from tests.support.narrow import known
@@ -189,6 +190,36 @@ def test_the_h_search_can_be_held_to_a_circle_round_a_guess() -> None:
     image = _drawn(H_OUTLINE, np.array([[2.0, 1.2], [0.0, 2.0]]))  # centred on (150, 150)
     assert find_h(image, oblique=True, near=(160.0, 145.0, 20.0))
     assert find_h(image, oblique=True, near=(60.0, 150.0, 60.0)) == []
+
+
+def test_one_threshold_over_a_pads_crop_finds_an_h_too_faint_for_the_local_one() -> None:
+    # A printed sheet in dim light: its H 9 grey levels off the sheet, under the local-mean
+    # threshold's 15, the sheet darker than the floor round it (a pad's crop, as the SSD cuts it).
+    img = np.full((300, 300), 120, np.uint8)
+    cv2.rectangle(img, (40, 40), (260, 260), 90, -1)
+    pts = (H_OUTLINE - H_OUTLINE.mean(axis=0)) * 2.0 + 150.0
+    cv2.fillPoly(img, [np.round(pts).astype(np.int32)], 99)
+    assert find_h(img, oblique=True) == []
+    blobs = find_h(img, oblique=True, segmentation="global")
+    assert blobs and blobs[0].score >= 0.9
+    assert math.dist(blobs[0].center_px, (150, 150)) < 1.5
+
+
+@pytest.mark.parametrize(("h_px", "refined"), [(60.0, True), (46.0, True), (30.0, False)])
+def test_an_h_small_in_its_box_refines_it_down_to_a_sheet_turned_45_degrees(
+    h_px: float, refined: bool
+) -> None:
+    # A 200 px box: the H of a drawn pad is 120 px; a printed sheet's box can be the whole sheet
+    # turned 45 degrees round an H of half its side, 0.35 of the box (70 px). An H under a fifth
+    # of the box is not this pad's.
+    gray = _drawn(H_OUTLINE, np.eye(2) * h_px / 60.0)
+    got = refine_center(gray, (50.0, 50.0, 250.0, 250.0), (152.0, 148.0))
+    if not refined:
+        assert got is None
+        return
+    center, outline = known(got)
+    assert math.dist(center, (150, 150)) < 1.5
+    assert np.ptp(outline[:, 1]) == pytest.approx(h_px, abs=2.0)
 
 
 def test_the_h_test_refuses_a_sheared_t() -> None:
