@@ -8,7 +8,11 @@ from __future__ import annotations
 
 import asyncio
 import math
+from collections.abc import AsyncIterator
+from pathlib import Path
 from typing import Any
+
+import pytest
 
 from skydrop_contracts.geo import GeoPoint, LocalProjection
 from tests.support.system import GcsProcess, System, default_route
@@ -16,6 +20,7 @@ from tests.support.tcp_proxy import TcpProxy
 
 from .conftest import (
     FLIGHT_TIMEOUT_S,
+    SPEED,
     assert_events_once_and_complete,
     horizontal,
     launch,
@@ -108,11 +113,24 @@ async def test_agent_restart_mid_flight_holds_and_reports(system: System, gcs: G
 
 
 B_HOME_NE_M = (-10.0, -80.0)
+#: Two simulators and two agents share the two cores. At the e2e speed (5) vehicle A's vision
+#: landing, starved, was seen holding and climbing over its roof pad for a minute and landing
+#: up to 4 m off, at either landing gain: each wall-clock stall is five times as long in the
+#: vehicle's time. At the fleet scenario's speed both deliveries fly as one alone does.
+PAIR_SPEED = min(SPEED, 2.5)
+PAIR_TIMEOUT_S = FLIGHT_TIMEOUT_S * SPEED / PAIR_SPEED
 
 
-async def test_two_vehicles_deliver_at_once_without_cross_talk(
-    system: System, gcs: GcsProcess
-) -> None:
+@pytest.fixture
+async def pair_system(tmp_path: Path) -> AsyncIterator[System]:
+    async with System(tmp_path, speed=PAIR_SPEED) as s:
+        yield s
+
+
+@pytest.mark.timeout(2 * PAIR_TIMEOUT_S + 180.0)
+async def test_two_vehicles_deliver_at_once_without_cross_talk(pair_system: System) -> None:
+    system = pair_system
+    gcs = await system.start_gcs()
     route_a = default_route()
     home_a = route_a[0]
     proj = LocalProjection.at(home_a)
@@ -147,17 +165,17 @@ async def test_two_vehicles_deliver_at_once_without_cross_talk(
             in ("approach", "precision_landing", "position_landing", "landed", "releasing")
         ),
         "A to reach the roof",
-        FLIGHT_TIMEOUT_S,
+        PAIR_TIMEOUT_S,
         a.processes,
     )
     assert "hold" not in states(flying_a)  # B's hold never reached A
     await gcs.api.command(db["id"], "resume")
     done_a, done_b = await asyncio.gather(
         gcs.api.wait_delivery(
-            da["id"], lambda d: d["status"] in ENDED, "A to end", FLIGHT_TIMEOUT_S, a.processes
+            da["id"], lambda d: d["status"] in ENDED, "A to end", PAIR_TIMEOUT_S, a.processes
         ),
         gcs.api.wait_delivery(
-            db["id"], lambda d: d["status"] in ENDED, "B to end", FLIGHT_TIMEOUT_S, b.processes
+            db["id"], lambda d: d["status"] in ENDED, "B to end", PAIR_TIMEOUT_S, b.processes
         ),
     )
     assert done_a["status"] == "completed", story(done_a)
