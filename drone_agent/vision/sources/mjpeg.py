@@ -24,7 +24,6 @@ from drone_agent.vision.sources.base import FrameSource, SourceError
 log = structlog.get_logger(__name__)
 _SOI, _EOI = b"\xff\xd8", b"\xff\xd9"
 _MAX_BUFFER = 8 * 1024 * 1024
-_MAX_HEADER = 4096  # a part header's bytes, at most
 _TIMESTAMP = re.compile(rb"X-Timestamp:\s*([0-9]+(?:\.[0-9]+)?)", re.IGNORECASE)
 
 
@@ -60,28 +59,23 @@ class MjpegSource(FrameSource):
 
     async def _consume(self, resp: httpx.Response) -> None:
         buf = bytearray()
-        # The part header comes before its JPEG, which takes several chunks to arrive: its stamp
-        # is read as soon as the JPEG starts and kept until the JPEG ends.
-        taken: float | None = None
         async for chunk in resp.aiter_bytes():
             buf += chunk
             while True:
                 start = buf.find(_SOI)
-                if start < 0:  # keep what may be the start of the next part's header
-                    del buf[:-_MAX_HEADER]
+                if start < 0:
+                    buf.clear()
                     break
-                if start > 0:
-                    taken = exposure_monotonic(bytes(buf[:start]))
-                    del buf[:start]
-                end = buf.find(_EOI, 2)
+                end = buf.find(_EOI, start + 2)
                 if end < 0:
+                    del buf[:start]
                     break
+                taken = exposure_monotonic(bytes(buf[:start]))
                 image = cv2.imdecode(
-                    np.frombuffer(bytes(buf[: end + 2]), np.uint8), cv2.IMREAD_COLOR
+                    np.frombuffer(bytes(buf[start : end + 2]), np.uint8), cv2.IMREAD_COLOR
                 )
                 del buf[: end + 2]
                 if image is not None:
                     self._publish(image, taken)
-                taken = None
             if len(buf) > _MAX_BUFFER:  # no JPEG end in 8 MB: not an MJPEG stream
                 raise SourceError(f"{self.url} does not look like an MJPEG stream")

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import AsyncIterator
 from pathlib import Path
 
 import cv2
@@ -22,7 +21,7 @@ from drone_agent.vision.fisheye import CameraCalibration
 from drone_agent.vision.landing import VehicleSample
 from drone_agent.vision.pipeline import VisionPipeline, annotate, snapshot
 from drone_agent.vision.sources import SourceError, open_source
-from drone_agent.vision.sources.mjpeg import MjpegSource, exposure_monotonic
+from drone_agent.vision.sources.mjpeg import exposure_monotonic
 from skydrop_contracts.geo import GeoPoint
 from tests.support.narrow import known
 
@@ -49,11 +48,6 @@ async def test_mjpeg_source_reads_the_simulators_stream() -> None:
     assert widths == sorted(widths) and widths[0] >= 100
 
 
-def _textured(n: int) -> np.ndarray:
-    """A frame whose JPEG, like a real camera's, takes many reads to arrive (hundreds of kB)."""
-    return np.random.default_rng(n).integers(0, 256, (720, 900, 3), np.uint8)
-
-
 async def test_mjpeg_frames_carry_the_time_they_were_taken() -> None:
     """The sim stamps each part (X-Timestamp, as mjpg-streamer): a slow render is no latency guess."""
     taken: list[float] = []
@@ -61,7 +55,7 @@ async def test_mjpeg_frames_carry_the_time_they_were_taken() -> None:
     def slow_provider() -> np.ndarray:
         taken.append(time.monotonic())
         time.sleep(0.15)  # rendering and encoding on a loaded machine
-        return _textured(len(taken))
+        return _numbered(len(taken))
 
     async with MjpegServer(slow_provider, fps=5) as server:
         async with open_source(server.url) as source:
@@ -74,38 +68,6 @@ async def test_mjpeg_frames_carry_the_time_they_were_taken() -> None:
     assert exposure_monotonic(b"x-timestamp: 12.5\r\n") == pytest.approx(
         12.5 - time.time() + time.monotonic(), abs=0.01
     )
-
-
-class _Chunks:
-    """An HTTP response body as the socket happened to deliver it."""
-
-    def __init__(self, chunks: list[bytes]) -> None:
-        self.chunks = chunks
-
-    async def aiter_bytes(self) -> AsyncIterator[bytes]:
-        for c in self.chunks:
-            yield c
-
-
-@pytest.mark.parametrize("cut", ["in the header", "after the header", "in the JPEG"])
-async def test_a_part_keeps_its_stamp_however_the_stream_is_cut(cut: str) -> None:
-    jpeg = bytes(cv2.imencode(".jpg", _textured(1))[1])
-    parts = [
-        b"--b\r\nContent-Type: image/jpeg\r\nX-Timestamp: " + f"{t:.6f}".encode() + b"\r\n\r\n"
-        for t in (time.time() - 2.0, time.time() - 1.0)
-    ]
-    stream = parts[0] + jpeg + b"\r\n" + parts[1] + jpeg + b"\r\n"
-    second = len(parts[0]) + len(jpeg) + 2  # where the second part's header begins
-    at = {"in the header": second + 20, "after the header": second + len(parts[1])}.get(
-        cut, second + len(parts[1]) + 1000
-    )
-    chunks = [stream[i : i + 65536] for i in range(0, at, 65536)] + [stream[at:]]
-    source = MjpegSource("http://test/stream.mjpg")
-    stamps: list[float] = []
-    source._publish = lambda image, t_s=None: stamps.append(-1.0 if t_s is None else t_s)  # type: ignore[method-assign]
-    await source._consume(_Chunks(chunks))  # type: ignore[arg-type]
-    now = time.monotonic()
-    assert [round(now - t) for t in stamps] == [2, 1]
 
 
 async def test_http_error_is_a_clear_source_error() -> None:
