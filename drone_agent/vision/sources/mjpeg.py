@@ -3,7 +3,9 @@
 JPEGs are cut from the byte stream by their start/end markers, so any
 ``multipart/x-mixed-replace`` boundary works. A part header ``X-Timestamp``
 (mjpg-streamer's: wall-clock seconds when the frame was taken, the simulator's
-too) stamps the frame with its exposure time, so no latency has to be guessed.
+too) stamps the frame with its exposure time only when the part comes in one read; a larger
+part's header goes with the bytes before its JPEG, and the frame counts from its arrival
+(docs/vision.md, "Pose of the exposure").
 A dropped connection is retried with a growing pause; an HTTP error status is a
 clear error.
 """
