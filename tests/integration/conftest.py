@@ -1,7 +1,9 @@
 """End-to-end fixtures: real ``skydrop-gcs``, ``skydrop-sim`` and ``skydrop-agent`` processes.
 
-The simulator runs ``SKYDROP_E2E_SPEED`` times faster than real time (5 by
-default) so a delivery takes about half a minute. Every agent has the
+The simulator runs ``SKYDROP_E2E_SPEED`` times faster than real time (2.5 by
+default) so a delivery takes about a minute. At 5, on a 2-core CPU without AVX-512, the
+vision landings were starved (a frame's detection takes 30 ms there, 150 ms of the vehicle's
+time) and came down over a metre off the pad in one e2e file run of four. Every agent has the
 simulator's camera and lands by vision with the product's default landing
 settings (the parcel is dropped within 0.5 m of the marker). ``SKYDROP_E2E_AUTOPILOT``
 points the full-delivery test at an external autopilot instead (see
@@ -30,7 +32,7 @@ from skydrop_contracts.geo import GeoPoint, LocalProjection
 from tests.support.system import Agent, Autopilot, GcsProcess, System, Vehicle, default_route
 from tests.support.tcp_proxy import TcpProxy
 
-SPEED = float(os.environ.get("SKYDROP_E2E_SPEED", "5"))
+SPEED = float(os.environ.get("SKYDROP_E2E_SPEED", "2.5"))
 EXTERNAL = os.environ.get("SKYDROP_E2E_AUTOPILOT")
 #: Wall-clock budget of one delivery at the default speed (generous: 2 shared cores).
 FLIGHT_TIMEOUT_S = 420.0 if EXTERNAL else 150.0

@@ -42,7 +42,7 @@ from .conftest import (
 )
 
 ENDED = ("completed", "returned", "aborted", "failed")
-#: Four simulators and four agents share two cores. At the e2e speed (5) each simulator sends
+#: Four simulators and four agents share two cores. At speed 5 each simulator sends
 #: its agent some 2 000 datagrams a second, and the agents, starved, lost a third of them at
 #: their full socket buffers: commands' answers with them. Half that speed keeps the link whole.
 FLEET_SPEED = min(SPEED, 2.5)

@@ -113,7 +113,7 @@ async def test_agent_restart_mid_flight_holds_and_reports(system: System, gcs: G
 
 
 B_HOME_NE_M = (-10.0, -80.0)
-#: Two simulators and two agents share the two cores. At the e2e speed (5) vehicle A's vision
+#: Two simulators and two agents share the two cores. At speed 5 vehicle A's vision
 #: landing, starved, was seen holding and climbing over its roof pad for a minute and landing
 #: up to 4 m off, at either landing gain: each wall-clock stall is five times as long in the
 #: vehicle's time. At the fleet scenario's speed both deliveries fly as one alone does.
