@@ -137,6 +137,30 @@ def _turn(deg: float) -> np.ndarray:
     return np.array([[math.cos(a), -math.sin(a)], [math.sin(a), math.cos(a)]])
 
 
+# The fit's angles (every 12°, then 3° around the best) and each one's map from the whitened
+# image to template units, transposed and stacked: computed once, not for each outline.
+_COARSE_DEG = tuple(range(0, 180, 12))
+_FINE_DEG = (-6, -3, 3, 6)
+_FIT_DEG = tuple(range(-6, 180 + 6, 3))
+_FIT_MAPS_T = np.stack([(_TEMPLATE_SQRT @ _turn(d)).T for d in _FIT_DEG])
+_TEMPLATE_PIXELS = int(np.count_nonzero(_TEMPLATE_MASK))
+
+
+def _template_ious(white: np.ndarray, degs: tuple[int, ...]) -> list[float]:
+    """IoU with the H of the whitened outline (N, 2) turned by each of ``degs``, filled on the
+    canonical patch."""
+    maps = _FIT_MAPS_T[[(d - _FIT_DEG[0]) // 3 for d in degs]]
+    polygons = np.round((white @ maps + _TEMPLATE_CENTER) * _TO_CANON - 0.5).astype(np.int32)
+    out = []
+    for polygon in polygons:
+        mask = np.zeros(_CANON[::-1], np.uint8)
+        cv2.fillPoly(mask, [polygon], 1)
+        inter = int(np.count_nonzero(mask & _TEMPLATE_MASK))
+        union = int(np.count_nonzero(mask)) + _TEMPLATE_PIXELS - inter
+        out.append(inter / union if union else 0.0)
+    return out
+
+
 def _affine_layout(
     contour: np.ndarray, center: np.ndarray, cov: np.ndarray
 ) -> tuple[float, float, float]:
@@ -149,21 +173,17 @@ def _affine_layout(
     if np.linalg.eigvalsh(cov)[0] <= 1e-9:  # a degenerate (line-like) outline: nothing to fit
         return 0.0, 0.0, 0.0
     white = (contour.reshape(-1, 2) - center) @ _sqrtm(cov, -0.5)
-
-    def fit(deg: float) -> tuple[float, np.ndarray]:
-        a = _TEMPLATE_SQRT @ _turn(deg)  # whitened image -> template units
-        pts = (white @ a.T + _TEMPLATE_CENTER) * _TO_CANON
-        mask = np.zeros(_CANON[::-1], np.uint8)
-        cv2.fillPoly(mask, [np.round(pts - 0.5).astype(np.int32)], 1)
-        union = int(np.count_nonzero(mask | _TEMPLATE_MASK))
-        return (int(np.count_nonzero(mask & _TEMPLATE_MASK)) / union if union else 0.0), a
-
-    # Every 12° (the H repeats after 180°), then 3° steps around the best.
-    coarse = max((fit(d) + (d,) for d in range(0, 180, 12)), key=lambda r: r[0])
-    best = max([coarse[:2], *(fit(coarse[2] + d) for d in (-6, -3, 3, 6))], key=lambda r: r[0])
+    # The H repeats after 180°; the first of equal fits wins, the coarse one before the fine.
+    coarse = _template_ious(white, _COARSE_DEG)
+    best_coarse = int(np.argmax(coarse))
+    deg = _COARSE_DEG[best_coarse]
+    fine = _template_ious(white, tuple(deg + f for f in _FINE_DEG))
+    fits = [(coarse[best_coarse], deg), *zip(fine, (deg + f for f in _FINE_DEG), strict=True)]
+    iou, best = max(fits, key=lambda f: f[0])
     # The template's uprights (0, 60) back in the image: image = whitening^-1 · a^-1 · template.
-    upright = _sqrtm(cov, 0.5) @ np.linalg.solve(best[1], np.array([0.0, 60.0]))
-    return best[0], float(np.hypot(*upright)), math.degrees(math.atan2(upright[1], upright[0]))
+    a = _FIT_MAPS_T[(best - _FIT_DEG[0]) // 3].T
+    upright = _sqrtm(cov, 0.5) @ np.linalg.solve(a, np.array([0.0, 60.0]))
+    return iou, float(np.hypot(*upright)), math.degrees(math.atan2(upright[1], upright[0]))
 
 
 def _two_notches(contour: np.ndarray, hull: np.ndarray, hull_area: float) -> bool:
@@ -186,13 +206,19 @@ def _is_h(
 ) -> tuple[float, tuple[float, float], float, float] | None:
     """(score, centroid, length, angle) when the contour looks like an H (``oblique``: affine fit too).
 
-    ``near`` (x, y, radius): only a contour whose centroid lies within it, checked before the
-    costly template fits.
+    ``near`` (x, y, radius): only a contour whose centroid lies within it, checked before its
+    hull and the costly template fits.
     """
     if len(contour) < 8:
         return None
     area = cv2.contourArea(contour)
     if area < min_area:
+        return None
+    moments = _moments(contour)
+    if moments is None:
+        return None
+    (cx, cy), cov = moments
+    if near is not None and math.hypot(cx - near[0], cy - near[1]) > near[2]:
         return None
     hull = cv2.convexHull(contour, returnPoints=False)
     hull_area = cv2.contourArea(contour[hull[:, 0].astype(np.intp)])
@@ -200,12 +226,6 @@ def _is_h(
         return None
     solidity = area / hull_area  # unchanged by the affine distortion of an oblique view
     if not 0.40 <= solidity <= 0.85:
-        return None
-    moments = _moments(contour)
-    if moments is None:
-        return None
-    (cx, cy), cov = moments
-    if near is not None and math.hypot(cx - near[0], cy - near[1]) > near[2]:
         return None
     rect_center, (w, h), angle = cv2.minAreaRect(contour)
     length, breadth = max(w, h), min(w, h)

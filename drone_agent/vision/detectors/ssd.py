@@ -3,11 +3,11 @@
 Stage one: the frame is squashed to the network's square input, scored on
 every anchor, decoded and reduced by non-maximum suppression to the best
 ``verify_top`` boxes from a low score. Stage two (:mod:`drone_agent.vision.verifier`,
-``models/h_verifier_int8.onnx``, the int8 copy of ``h_verifier.onnx``): a small CNN looks again at each proposal on a
-full-resolution crop and gives the probability that it is a pad, and a
-corrected box. ``refine`` then looks for the H itself inside each box
-(:func:`~drone_agent.vision.detectors.classical.find_h` on the crop at a
-scale where the H is ~100 px) and takes the H's area centroid when it is
+``models/h_verifier_int8.onnx``, the int8 copy of ``h_verifier.onnx``): a small CNN looks again
+at each proposal on a full-resolution crop and gives the probability that it is a pad, and a
+corrected box; the best ``VERIFY_FIRST`` first, the rest only where none of those is a sure
+pad. ``refine`` then looks for the H itself inside each box
+(:mod:`~drone_agent.vision.detectors.h_in_box`) and takes the H's area centroid when it is
 there, far more precise than a regression on a 300-pixel view. Which verified
 boxes are detections is the operating point's
 (:mod:`~drone_agent.vision.detectors.operating_point`): the verifier's
@@ -45,7 +45,8 @@ import onnxruntime as ort
 
 from drone_agent.vision.anchors import AnchorSpec, decode, iou_matrix, make_anchors
 from drone_agent.vision.detectors.base import Detection, Detector, Sighting, check_frame
-from drone_agent.vision.detectors.classical import find_h, undistorted_centroid
+from drone_agent.vision.detectors.classical import undistorted_centroid
+from drone_agent.vision.detectors.h_in_box import classical_h_near, refine_center
 from drone_agent.vision.detectors.operating_point import (
     CONFIRMED_ODDS,
     CONFIRMING_PROPOSAL,
@@ -60,8 +61,12 @@ PRE_NMS_TOP = 200  # anchors that go into non-maximum suppression, best first
 # A candidate's least network score: a pad's box scores 0.4-0.9 where the verifier fails it,
 # the background's best 0.1-0.25 (landing bench, bare H with a border at 1.5-5.5 m).
 CANDIDATE_SCORE = 0.3
-REFINE_MAX_SIDE_PX = 160.0  # a larger pad box is shrunk to this before the H fit
 MAX_CANDIDATES = 2
+# The verifier scores the best VERIFY_FIRST proposals, and the rest (to verify_top) only where
+# none of those is a pad by itself (SURE_PROBABILITY, the operating threshold): a pad ranked
+# lower is found where clutter outranks it, and a close pad's frame costs half the crops.
+VERIFY_FIRST = 10
+SURE_PROBABILITY = SCORE_THRESHOLD
 SECOND_OPINION_TOP = 3
 # The least classical H score that counts, chosen for the renders' false detections: 0.5 finds
 # most on the real-photo proxy (realset/px4_pads, centre recall 0.21 -> 0.37 at precision 0.98)
@@ -69,10 +74,6 @@ SECOND_OPINION_TOP = 3
 # renders at 1 (that of the SSD alone) and gains 0.21 -> 0.25 there (held-out seed 0).
 SECOND_OPINION_SCORE = 0.8
 SECOND_OPINION_PROPOSAL = 0.05  # the least network score of a proposal the H test looks at
-# The H's height in a pad's box, as a fraction of the box's longer side. A drawn pad's H is 0.6
-# of its box; a printed sheet's box can be the whole sheet turned 45° (1.4 × its side) around
-# an H of 40-60 % of the sheet: down to 0.28 of the box (realset/px4_pads' sheets).
-H_IN_BOX = (0.21, 0.96)
 
 
 class SsdDetector(Detector):
@@ -161,9 +162,7 @@ class SsdDetector(Detector):
         scale = np.array([w, h, w, h], np.float64)
         boxes_px = boxes * scale
         centers_px = centers * scale[:2]  # labels were pixel / size, as the boxes
-        rects = [
-            [float(b[0]), float(b[1]), float(b[2] - b[0]), float(b[3] - b[1])] for b in boxes_px
-        ]
+        rects = np.concatenate([boxes_px[:, :2], boxes_px[:, 2:] - boxes_px[:, :2]], 1).tolist()
         order = np.asarray(
             cv2.dnn.NMSBoxes(rects, scores.tolist(), threshold, self.nms_iou), np.int64
         ).reshape(-1)[:top]
@@ -174,24 +173,32 @@ class SsdDetector(Detector):
         (a confirmed box's least), with the H's outline where their crop shows it and the
         network's score; the probability as it is (``operate`` applies the point).
         """
-        return self._verify(image_bgr, *self._propose(image_bgr))
+        frame = _Frame(image_bgr)
+        return self._verify(frame, *self._propose(frame))
 
-    def _propose(self, image_bgr: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        check_frame(image_bgr)
+    def _propose(self, frame: _Frame) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         top = self.verify_top if self.verifier is not None else self.max_detections
-        return self.proposals(image_bgr, self.proposal_threshold, top)
+        return self.proposals(frame.image, self.proposal_threshold, top)
 
     def _verify(
         self,
-        image_bgr: np.ndarray,
+        frame: _Frame,
         boxes_px: np.ndarray,
         centers_px: np.ndarray,
         scores: np.ndarray,
     ) -> list[Detection]:
-        h, w = image_bgr.shape[:2]
+        h, w = frame.image.shape[:2]
         proposal = scores
         if self.verifier is not None and len(scores):
-            scores, verified = self.verifier.score(image_bgr, boxes_px)
+            scores, verified = self.verifier.score(frame.image, boxes_px[:VERIFY_FIRST])
+            if len(boxes_px) > VERIFY_FIRST and not np.any(scores >= SURE_PROBABILITY):
+                more, more_boxes = self.verifier.score(frame.image, boxes_px[VERIFY_FIRST:])
+                scores, verified = (
+                    np.concatenate([scores, more]),
+                    np.concatenate([verified, more_boxes]),
+                )
+            n = len(scores)
+            boxes_px, centers_px, proposal = boxes_px[:n], centers_px[:n], proposal[:n]
             # A loose proposal's centre moves with its corrected box; the SSD's own offset of the
             # pad's centre from its box's (the fisheye's) stays.
             centers_px = (
@@ -199,7 +206,7 @@ class SsdDetector(Detector):
                 + (verified[:, :2] + verified[:, 2:] - boxes_px[:, :2] - boxes_px[:, 2:]) / 2
             )
             boxes_px = verified
-        gray = cv2.cvtColor(image_bgr, cv2.COLOR_BGR2GRAY) if self.refine else None
+        gray = frame.gray if self.refine else None
         keep = np.flatnonzero(scores >= self.point.least_probability)
         return [
             self._refined(
@@ -230,19 +237,20 @@ class SsdDetector(Detector):
         )
 
     def detect(self, image_bgr: np.ndarray) -> list[Detection]:
-        return self._detect(image_bgr, *self._propose(image_bgr))
+        frame = _Frame(image_bgr)
+        return self._detect(frame, *self._propose(frame))
 
     def _detect(
         self,
-        image_bgr: np.ndarray,
+        frame: _Frame,
         boxes_px: np.ndarray,
         centers_px: np.ndarray,
         scores: np.ndarray,
     ) -> list[Detection]:
-        verified = self._verify(image_bgr, boxes_px, centers_px, scores)
+        verified = self._verify(frame, boxes_px, centers_px, scores)
         detections = self.operate(verified, self.point)
         if self.second_opinion and not any(d.score >= SCORE_THRESHOLD for d in detections):
-            agreed = self._second_opinion(image_bgr, boxes_px, scores)
+            agreed = self._second_opinion(frame, boxes_px, scores)
             agreed = [d for d in agreed if d.score >= self.score_threshold]
             if agreed:
                 kept = [d for d in detections if all(_apart(d, a) for a in agreed)]
@@ -250,11 +258,11 @@ class SsdDetector(Detector):
         return detections[: self.max_detections]
 
     def _second_opinion(
-        self, image_bgr: np.ndarray, boxes_px: np.ndarray, scores: np.ndarray
+        self, frame: _Frame, boxes_px: np.ndarray, scores: np.ndarray
     ) -> list[Detection]:
         """Classical H's on the best proposals' crops, on the SSD's score scale: a classical
         score of ``SECOND_OPINION_SCORE`` counts as the operating point, 1.0 as 1.0."""
-        gray = cv2.cvtColor(image_bgr, cv2.COLOR_BGR2GRAY)
+        gray = frame.gray
         h, w = gray.shape
         out: list[Detection] = []
         for box, p in zip(boxes_px[:SECOND_OPINION_TOP], scores, strict=False):
@@ -283,8 +291,9 @@ class SsdDetector(Detector):
 
     def sight(self, image_bgr: np.ndarray) -> Sighting:
         """The detections; with none, the network's best boxes as candidates (its own scores)."""
-        boxes_px, centers_px, scores = self._propose(image_bgr)
-        detections = self._detect(image_bgr, boxes_px, centers_px, scores)
+        frame = _Frame(image_bgr)
+        boxes_px, centers_px, scores = self._propose(frame)
+        detections = self._detect(frame, boxes_px, centers_px, scores)
         if detections:
             return Sighting(detections)
         h, w = image_bgr.shape[:2]
@@ -302,55 +311,25 @@ class SsdDetector(Detector):
         return _suppress(out, self.nms_iou)[: self.max_detections]
 
 
+class _Frame:
+    """A frame as the stages share it, with its grey image once one asks."""
+
+    def __init__(self, image_bgr: np.ndarray) -> None:
+        check_frame(image_bgr)
+        self.image = image_bgr
+        self._gray: np.ndarray | None = None
+
+    @property
+    def gray(self) -> np.ndarray:
+        if self._gray is None:
+            self._gray = cv2.cvtColor(self.image, cv2.COLOR_BGR2GRAY)
+        return self._gray
+
+
 def _apart(a: Detection, b: Detection) -> bool:
     """Two detections of different pads: centres further apart than a fifth of the larger box."""
     side = max(a.box_px[2] - a.box_px[0], a.box_px[3] - a.box_px[1], b.box_px[2] - b.box_px[0])
     return math.dist(a.center_px, b.center_px) > 0.2 * side
-
-
-def classical_h_near(
-    gray: np.ndarray, box: np.ndarray
-) -> tuple[float, tuple[float, float], np.ndarray] | None:
-    """The best upright-fitted H (score, centroid, outline in frame pixels) centred within a
-    quarter of a proposal box's side of its centre, searched on the box with a margin, or None."""
-    x0, y0, x1, y1 = (float(v) for v in box)
-    side = max(x1 - x0, y1 - y0, 8.0)
-    cut = _scaled_crop(gray, (x0, y0, x1, y1), 0.3, 16)
-    if cut is None:
-        return None
-    crop, cx0, cy0, up = cut
-    guess = (((x0 + x1) / 2 - cx0 + 0.5) * up - 0.5, ((y0 + y1) / 2 - cy0 + 0.5) * up - 0.5)
-    near = (guess[0], guess[1], 0.25 * side * up)
-    blobs = find_h(crop, min_side_px=0.15 * side * up, near=near)
-    if not blobs:
-        return None
-    b = blobs[0]  # best first
-    center = ((b.center_px[0] + 0.5) / up - 0.5 + cx0, (b.center_px[1] + 0.5) / up - 0.5 + cy0)
-    return b.score, center, (b.outline_px + 0.5) / up - 0.5 + (cx0, cy0)
-
-
-def _scaled_crop(
-    gray: np.ndarray, box: tuple[float, float, float, float], margin: float, least_px: int
-) -> tuple[np.ndarray, int, int, float] | None:
-    """A box's crop with ``margin`` × its side around it, scaled for the H fit: the crop, its
-    origin in the frame and the scale; None when under ``least_px`` on a side."""
-    x0, y0, x1, y1 = box
-    side = max(x1 - x0, y1 - y0, 8.0)
-    m = margin * side
-    h, w = gray.shape
-    cx0, cy0 = max(0, int(x0 - m)), max(0, int(y0 - m))
-    cx1, cy1 = min(w, int(math.ceil(x1 + m))), min(h, int(math.ceil(y1 + m)))
-    if cx1 - cx0 < least_px or cy1 - cy0 < least_px:
-        return None
-    crop = gray[cy0:cy1, cx0:cx1]
-    # Upsample small pads so the H's strokes survive thresholding; shrink large ones to where
-    # find_h's finest level already sees the H whole (its adaptive threshold's 31-px window
-    # fails inside a close pad's wide strokes, so the full-resolution levels only cost time).
-    up = 2.0 if side < 60 else min(1.0, REFINE_MAX_SIDE_PX / side)
-    if up != 1.0:  # given fx and fy, OpenCV maps coordinates by exactly these factors
-        area = cv2.INTER_AREA if up < 1.0 else cv2.INTER_LINEAR
-        crop = cv2.resize(crop, None, fx=up, fy=up, interpolation=area)
-    return crop, cx0, cy0, up
 
 
 def _suppress(detections: list[Detection], iou: float) -> list[Detection]:
@@ -363,47 +342,3 @@ def _suppress(detections: list[Detection], iou: float) -> list[Detection]:
         if all(overlap[i, k] < iou for k in kept):
             kept.append(i)
     return [detections[i] for i in kept]
-
-
-def refine_center(
-    gray: np.ndarray,
-    box: tuple[float, float, float, float],
-    guess: tuple[float, float],
-    lens: FisheyeModel | None = None,
-) -> tuple[tuple[float, float], np.ndarray] | None:
-    """The H's area centroid inside a pad box (on the undistorted plane with ``lens``) and its
-    outline (N, 2) in the frame's pixels, or None."""
-    x0, y0, x1, y1 = box
-    side = max(x1 - x0, y1 - y0, 8.0)
-    cut = _scaled_crop(gray, box, 0.15, 8)
-    if cut is None:
-        return None
-    crop, cx0, cy0, up = cut
-    best: tuple[float, tuple[float, float], np.ndarray] | None = None
-    # Centroids further than 0.35 side from the guess are dropped below; the search stops at
-    # 0.5 side, which leaves room for the undistorted centroid's shift.
-    near = ((guess[0] - cx0 + 0.5) * up - 0.5, (guess[1] - cy0 + 0.5) * up - 0.5, 0.5 * side * up)
-    least_h, most_h = H_IN_BOX
-    # Otsu's threshold only where the local one finds no H: most crops need no second look.
-    for segmentation in ("local", "global"):
-        for blob in find_h(
-            crop, min_side_px=0.15 * side * up, oblique=True, near=near, segmentation=segmentation
-        ):
-            c = (
-                (blob.center_px[0] + 0.5) / up - 0.5 + cx0,
-                (blob.center_px[1] + 0.5) / up - 0.5 + cy0,
-            )
-            outline = (blob.outline_px + 0.5) / up - 0.5 + (cx0, cy0)
-            if lens is not None:
-                c = undistorted_centroid(outline, lens) or c
-            if not least_h * side <= blob.height_px / up <= most_h * side:
-                continue
-            d = math.dist(c, guess)
-            if d > 0.35 * side:
-                continue
-            rank = d - 5.0 * blob.score
-            if best is None or rank < best[0]:
-                best = (rank, c, outline)
-        if best is not None:
-            return best[1], best[2]
-    return None
