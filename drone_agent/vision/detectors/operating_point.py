@@ -53,10 +53,12 @@ class OperatingPoint:
     def score(self, d: Detection) -> float:
         """The box's score at this point: the verifier's probability, its odds multiplied
         where a second test confirms it."""
-        if not self.confirmed(d):
-            return d.score
+        return self.boosted(d.score) if self.confirmed(d) else d.score
+
+    def boosted(self, p: float) -> float:
+        """A confirmed box's score: the probability ``p`` with its odds multiplied."""
         k = self.confirmed_odds
-        return k * d.score / (1.0 - d.score + k * d.score) if d.score > 0.0 else 0.0
+        return k * p / (1.0 - p + k * p) if p > 0.0 else 0.0
 
     @property
     def least_probability(self) -> float:

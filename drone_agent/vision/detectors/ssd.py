@@ -34,8 +34,10 @@ their ``.json`` metadata (anchors, input, crops); see ``drone_agent/vision/MODEL
 
 from __future__ import annotations
 
+import heapq
 import json
 import math
+from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
 
@@ -174,7 +176,7 @@ class SsdDetector(Detector):
         network's score; the probability as it is (``operate`` applies the point).
         """
         frame = _Frame(image_bgr)
-        return self._verify(frame, *self._propose(frame))
+        return [self._refined(frame, d) for d in self._verify(frame, *self._propose(frame))]
 
     def _propose(self, frame: _Frame) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         top = self.verify_top if self.verifier is not None else self.max_detections
@@ -206,35 +208,20 @@ class SsdDetector(Detector):
                 + (verified[:, :2] + verified[:, 2:] - boxes_px[:, :2] - boxes_px[:, 2:]) / 2
             )
             boxes_px = verified
-        gray = frame.gray if self.refine else None
         keep = np.flatnonzero(scores >= self.point.least_probability)
         return [
-            self._refined(
-                gray, boxes_px[k], centers_px[k], float(scores[k]), w, h, float(proposal[k])
-            )
+            _clipped(boxes_px[k], centers_px[k], float(scores[k]), w, h, float(proposal[k]))
             for k in keep
         ]
 
-    def _refined(
-        self,
-        gray: np.ndarray | None,
-        box_px: np.ndarray,
-        center_px: np.ndarray,
-        score: float,
-        w: int,
-        h: int,
-        proposal_score: float | None = None,
-    ) -> Detection:
-        """The box clipped to the frame and its centre refined to the H's, with its outline."""
-        x0, y0, x1, y1 = (float(v) for v in box_px)
-        box = (max(0.0, x0), max(0.0, y0), min(w - 1.0, x1), min(h - 1.0, y1))
-        center = (float(center_px[0]), float(center_px[1]))
-        refined = refine_center(gray, box, center, self.lens) if gray is not None else None
+    def _refined(self, frame: _Frame, d: Detection) -> Detection:
+        """The box with its centre refined to the H's, and the H's outline, where it shows."""
+        if not self.refine:
+            return d
+        refined = refine_center(frame.gray, d.box_px, d.center_px, self.lens)
         if refined is None:
-            return Detection(box, center, score, source="ssd", proposal_score=proposal_score)
-        return Detection(
-            box, refined[0], score, refined[1], source="ssd", proposal_score=proposal_score
-        )
+            return d
+        return replace(d, center_px=refined[0], outline_px=refined[1])
 
     def detect(self, image_bgr: np.ndarray) -> list[Detection]:
         frame = _Frame(image_bgr)
@@ -248,7 +235,7 @@ class SsdDetector(Detector):
         scores: np.ndarray,
     ) -> list[Detection]:
         verified = self._verify(frame, boxes_px, centers_px, scores)
-        detections = self.operate(verified, self.point)
+        detections = self.operate(verified, self.point, lambda d: self._refined(frame, d))
         if self.second_opinion and not any(d.score >= SCORE_THRESHOLD for d in detections):
             agreed = self._second_opinion(frame, boxes_px, scores)
             agreed = [d for d in agreed if d.score >= self.score_threshold]
@@ -298,17 +285,49 @@ class SsdDetector(Detector):
             return Sighting(detections)
         h, w = image_bgr.shape[:2]
         best = np.flatnonzero(scores >= CANDIDATE_SCORE)[:MAX_CANDIDATES]  # NMS order: best first
-        candidates = [
-            self._refined(None, boxes_px[k], centers_px[k], float(scores[k]), w, h) for k in best
-        ]
+        candidates = [_clipped(boxes_px[k], centers_px[k], float(scores[k]), w, h) for k in best]
         return Sighting(detections, candidates)
 
-    def operate(self, verified: list[Detection], point: OperatingPoint) -> list[Detection]:
-        """The detections at an operating point: each box scored by ``point``, then its
-        threshold, then NMS on the verified boxes."""
-        out = [replace(d, score=point.score(d)) for d in verified]
-        out = sorted((d for d in out if d.score >= point.threshold), key=lambda d: -d.score)
-        return _suppress(out, self.nms_iou)[: self.max_detections]
+    def operate(
+        self,
+        verified: list[Detection],
+        point: OperatingPoint,
+        refine: Callable[[Detection], Detection] | None = None,
+    ) -> list[Detection]:
+        """The detections at an operating point: each box scored by ``point``, those from its
+        threshold best first, each kept unless it overlaps a kept one (NMS on the verified
+        boxes), to ``max_detections``.
+
+        ``refine`` (a box -> the box with the H's outline, which can confirm it) runs only on
+        the boxes that can still be kept, best first by the most each could score: a box
+        under a kept one is dropped whatever its outline. That gives what refining every box
+        first would, for one H fit per pad instead of one per overlapping box.
+        """
+        entries = [(-point.score(d), i, True) for i, d in enumerate(verified)]
+        if refine is not None:
+            entries = [(-point.boosted(d.score), i, False) for i, d in enumerate(verified)]
+        heapq.heapify(entries)
+        boxes = list(verified)
+        kept: list[Detection] = []
+        while entries and len(kept) < self.max_detections:
+            negative, i, scored = heapq.heappop(entries)
+            if -negative < point.threshold:
+                break  # nothing left can reach it
+            if (
+                kept
+                and iou_matrix(
+                    np.array([boxes[i].box_px]), np.array([k.box_px for k in kept])
+                ).max()
+                >= self.nms_iou
+            ):
+                continue
+            if not scored:
+                assert refine is not None
+                boxes[i] = refine(boxes[i])
+                heapq.heappush(entries, (-point.score(boxes[i]), i, True))
+                continue
+            kept.append(replace(boxes[i], score=-negative))
+        return kept
 
 
 class _Frame:
@@ -332,13 +351,16 @@ def _apart(a: Detection, b: Detection) -> bool:
     return math.dist(a.center_px, b.center_px) > 0.2 * side
 
 
-def _suppress(detections: list[Detection], iou: float) -> list[Detection]:
-    """NMS again on the verified boxes (two proposals can become one pad's box), best first."""
-    if not detections:
-        return []
-    overlap = iou_matrix(*(np.array([d.box_px for d in detections], np.float64),) * 2)
-    kept: list[int] = []
-    for i in range(len(detections)):
-        if all(overlap[i, k] < iou for k in kept):
-            kept.append(i)
-    return [detections[i] for i in kept]
+def _clipped(
+    box_px: np.ndarray,
+    center_px: np.ndarray,
+    score: float,
+    w: int,
+    h: int,
+    proposal_score: float | None = None,
+) -> Detection:
+    """An SSD box as a detection, clipped to the frame."""
+    x0, y0, x1, y1 = (float(v) for v in box_px)
+    box = (max(0.0, x0), max(0.0, y0), min(w - 1.0, x1), min(h - 1.0, y1))
+    center = (float(center_px[0]), float(center_px[1]))
+    return Detection(box, center, score, source="ssd", proposal_score=proposal_score)

@@ -51,3 +51,44 @@ def test_the_detector_confirms_nothing_without_its_verifier() -> None:
     assert detector.point.confirmed_odds == 1.0
     assert detector.point.score(_box(0.92, proposal=0.92)) == 0.92
     assert SsdDetector().point == OperatingPoint()
+
+
+def _at(box: tuple[float, float, float, float], p: float) -> Detection:
+    return Detection(box, ((box[0] + box[2]) / 2, (box[1] + box[3]) / 2), p, None, "ssd", 0.2)
+
+
+@pytest.mark.parametrize("outlined", [{0, 1, 2}, {1, 2}, set()])
+def test_the_h_is_fitted_only_on_boxes_that_can_still_be_kept(outlined: set[int]) -> None:
+    """Refining lazily gives what refining every box first gives: here two boxes of one pad
+    (IoU 0.8) and a pad apart, all under the threshold until an outline confirms them."""
+    detector = SsdDetector()
+    pad, same_pad, apart = (
+        (10.0, 10.0, 50.0, 50.0),
+        (12.0, 10.0, 52.0, 50.0),
+        (200.0, 200.0, 240.0, 240.0),
+    )
+    verified = [_at(pad, 0.95), _at(same_pad, 0.93), _at(apart, 0.90)]
+    fitted: list[int] = []
+
+    def refine(d: Detection) -> Detection:
+        i = next(k for k, v in enumerate(verified) if v.box_px == d.box_px)
+        fitted.append(i)
+        return Detection(
+            d.box_px, d.center_px, d.score, OUTLINE if i in outlined else None, "ssd", 0.2
+        )
+
+    lazily = detector.operate(verified, detector.point, refine)
+    fitted_lazily = list(fitted)
+    assert lazily == detector.operate([refine(d) for d in verified], detector.point)
+    point = detector.point
+    expected = {  # the pad's best confirmed box (the first, else the second) and the one apart
+        frozenset({0, 1, 2}): [
+            pytest.approx(point.boosted(0.95)),
+            pytest.approx(point.boosted(0.90)),
+        ],
+        frozenset({1, 2}): [pytest.approx(point.boosted(0.93)), pytest.approx(point.boosted(0.90))],
+        frozenset(): [],
+    }[frozenset(outlined)]
+    assert [d.score for d in lazily] == expected
+    # The second box of the pad is fitted only where the first one's outline did not confirm it.
+    assert fitted_lazily == ([0, 2] if 0 in outlined else [0, 1, 2])
