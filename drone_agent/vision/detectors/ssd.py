@@ -5,8 +5,7 @@ every anchor, decoded and reduced by non-maximum suppression to the best
 ``verify_top`` boxes from a low score. Stage two (:mod:`drone_agent.vision.verifier`,
 ``models/h_verifier_int8.onnx``, the int8 copy of ``h_verifier.onnx``): a small CNN looks again
 at each proposal on a full-resolution crop and gives the probability that it is a pad, and a
-corrected box; the best ``VERIFY_FIRST`` first, the rest only where none of those is a sure
-pad. ``refine`` then looks for the H itself inside each box
+corrected box. ``refine`` then looks for the H itself inside each box
 (:mod:`~drone_agent.vision.detectors.h_in_box`) and takes the H's area centroid when it is
 there, far more precise than a regression on a 300-pixel view. Which verified
 boxes are detections is the operating point's
@@ -64,11 +63,6 @@ PRE_NMS_TOP = 200  # anchors that go into non-maximum suppression, best first
 # the background's best 0.1-0.25 (landing bench, bare H with a border at 1.5-5.5 m).
 CANDIDATE_SCORE = 0.3
 MAX_CANDIDATES = 2
-# The verifier scores the best VERIFY_FIRST proposals, and the rest (to verify_top) only where
-# none of those is a pad by itself (SURE_PROBABILITY, the operating threshold): a pad ranked
-# lower is found where clutter outranks it, and a close pad's frame costs half the crops.
-VERIFY_FIRST = 10
-SURE_PROBABILITY = SCORE_THRESHOLD
 SECOND_OPINION_TOP = 3
 # The least classical H score that counts, chosen for the renders' false detections: 0.5 finds
 # most on the real-photo proxy (realset/px4_pads, centre recall 0.21 -> 0.37 at precision 0.98)
@@ -192,15 +186,7 @@ class SsdDetector(Detector):
         h, w = frame.image.shape[:2]
         proposal = scores
         if self.verifier is not None and len(scores):
-            scores, verified = self.verifier.score(frame.image, boxes_px[:VERIFY_FIRST])
-            if len(boxes_px) > VERIFY_FIRST and not np.any(scores >= SURE_PROBABILITY):
-                more, more_boxes = self.verifier.score(frame.image, boxes_px[VERIFY_FIRST:])
-                scores, verified = (
-                    np.concatenate([scores, more]),
-                    np.concatenate([verified, more_boxes]),
-                )
-            n = len(scores)
-            boxes_px, centers_px, proposal = boxes_px[:n], centers_px[:n], proposal[:n]
+            scores, verified = self.verifier.score(frame.image, boxes_px)
             # A loose proposal's centre moves with its corrected box; the SSD's own offset of the
             # pad's centre from its box's (the fisheye's) stays.
             centers_px = (

@@ -24,12 +24,9 @@ from drone_agent.vision.detectors.ssd import (
     CANDIDATE_SCORE,
     DEFAULT_MODEL_PATH,
     MAX_CANDIDATES,
-    SURE_PROBABILITY,
-    VERIFY_FIRST,
     SsdDetector,
 )
 from drone_agent.vision.fisheye import CameraCalibration, rotation_from_rpy
-from drone_agent.vision.verifier import PadVerifier
 from tests.support.narrow import known
 
 from .conftest import marker_down
@@ -120,34 +117,6 @@ def test_ssd_sees_no_pad_on_open_ground(
     assert not noisy_renderer.project_marker("destination", pos, np.eye(3)).visible
     assert ssd.detect(noisy_renderer.render(pos, np.eye(3))) == []
     assert m.design == "h_square"
-
-
-class _CountingVerifier(PadVerifier):
-    """The committed verifier, counting the boxes it is asked to score."""
-
-    def __init__(self) -> None:
-        super().__init__(threads=1)
-        self.scored: list[int] = []
-
-    def score(self, image_bgr: np.ndarray, boxes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        self.scored.append(len(boxes))
-        return super().score(image_bgr, boxes)
-
-
-def test_the_verifier_looks_past_the_best_proposals_only_where_none_is_a_sure_pad(
-    renderer: CameraRenderer, world: World
-) -> None:
-    ssd = SsdDetector(threads=1, lens=CameraCalibration.load().model, second_opinion=False)
-    counting = _CountingVerifier()
-    ssd.verifier = counting
-    close, _ = _view(renderer, world, *VIEWS[0])
-    (best, *_) = ssd.detect(close)
-    assert best.score >= SURE_PROBABILITY and counting.scored == [VERIFY_FIRST]
-    counting.scored.clear()
-    b = world.buildings[0]
-    ground = np.array([b.north_m + 40.0, b.east_m - 30.0, marker_down(world) - 6.0])
-    assert ssd.detect(renderer.render(ground, np.eye(3))) == []
-    assert counting.scored == [VERIFY_FIRST, ssd.verify_top - VERIFY_FIRST]
 
 
 def test_a_frame_with_detections_has_no_candidates(
